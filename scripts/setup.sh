@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Idempotent bootstrap: creates .venv and installs affsim with its dev extra.
+# A second run finds the stamp newer than pyproject.toml and does nothing.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+VENV=.venv
+STAMP=$VENV/.affsim-installed
+PY=${PYTHON:-python3.11}
+command -v "$PY" >/dev/null 2>&1 || PY=python3
+
+if [ -f "$STAMP" ] && [ "$STAMP" -nt pyproject.toml ] && [ "$STAMP" -nt scripts/setup.sh ]; then
+  exit 0
+fi
+
+echo "[setup] creating $VENV with $($PY --version)"
+[ -x "$VENV/bin/python" ] || "$PY" -m venv "$VENV"
+"$VENV/bin/python" -m pip install --quiet --upgrade pip setuptools wheel
+# torch first and pinned, so no later resolution can pull a CUDA build.
+"$VENV/bin/python" -m pip install --quiet "torch==2.13.0"
+"$VENV/bin/python" -m pip install --quiet -e ".[dev]"
+touch "$STAMP"
+echo "[setup] done"
