@@ -1,0 +1,1 @@
+"""Runnable benchmark suites; results go to benchmarks/RESULTS.md."""

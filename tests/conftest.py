@@ -1,0 +1,6 @@
+"""Shared test settings: headless rendering, no network."""
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
