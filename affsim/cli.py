@@ -76,9 +76,89 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--points", type=int, default=4096)
     s.add_argument("--soft", action="store_true", help="colour by soft labels")
 
+    _add_dataset_parser(sub)
+
     d = sub.add_parser("demo", help="the main job on the embedded defaults")
     d.add_argument("--out", type=Path, default=Path("reports/demo"))
     return p
+
+
+def _add_dataset_parser(sub) -> None:
+    ds = sub.add_parser("dataset", help="build, inspect and convert IRAS/ROPS datasets")
+    dsub = ds.add_subparsers(dest="dataset_command", required=True)
+    b = dsub.add_parser("build", help="build a procedural dataset (resumes if interrupted)")
+    b.add_argument("--out", required=True, type=Path)
+    b.add_argument("--shapes-per-category", type=int, default=20)
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--views", default="full,partial", help="comma list of full, partial")
+    b.add_argument("--categories", default="", help="comma list (default: all 23)")
+    b.add_argument("--n-views", type=int, default=4, help="partial views per shape")
+    b.add_argument("--points", type=int, default=2048)
+    b.add_argument("--workers", type=int, default=1)
+    i = dsub.add_parser("info", help="print a dataset's manifest summary")
+    i.add_argument("root", type=Path)
+    e = dsub.add_parser("export-affordancenet", help="write a split as a 3D AffordanceNet pickle")
+    e.add_argument("root", type=Path)
+    e.add_argument("--split", default="test")
+    e.add_argument("--layout", default="affordancenet", help="affordancenet or openad")
+    e.add_argument("-o", "--out", type=Path, required=True)
+    m = dsub.add_parser(
+        "import-affordancenet", help="turn 3D AffordanceNet/OpenAD pickles into a dataset"
+    )
+    m.add_argument("--train", type=Path)
+    m.add_argument("--val", type=Path)
+    m.add_argument("--test", type=Path)
+    m.add_argument("--out", type=Path, required=True)
+
+
+def run_dataset(args: argparse.Namespace) -> str:
+    """Dispatch ``affsim dataset ...``; returns what to print."""
+    if args.dataset_command == "build":
+        from affsim.dataset.build import BuildConfig, build
+
+        cats = tuple(c for c in args.categories.split(",") if c) or vocab.CATEGORIES
+        cfg = BuildConfig(
+            out=str(args.out),
+            shapes_per_category=args.shapes_per_category,
+            seed=args.seed,
+            views=tuple(v for v in args.views.split(",") if v),
+            categories=cats,
+            n_points=args.points,
+            n_views=args.n_views,
+            workers=args.workers,
+        )
+        res = build(cfg)
+        return (
+            f"{res.out}: {res.manifest['shapes_per_split']} shapes "
+            f"({res.built_shards} shards built, {res.skipped_shards} already there) in {res.seconds:.1f} s"
+        )
+    if args.dataset_command == "info":
+        import json
+
+        from affsim.dataset.reader import load_manifest
+
+        m = load_manifest(args.root)
+        keep = (
+            "source",
+            "affsim_version",
+            "seed",
+            "views",
+            "shapes_per_split",
+            "shapes_per_category",
+            "shapes_per_affordance",
+        )
+        return json.dumps({k: m[k] for k in keep}, indent=2)
+    if args.dataset_command == "export-affordancenet":
+        from affsim.dataset.convert import export_split
+
+        return f"wrote {export_split(args.root, args.split, args.out, args.layout)}"
+    from affsim.dataset.convert import import_pickles
+
+    pickles = {s: getattr(args, s) for s in ("train", "val", "test") if getattr(args, s)}
+    if not pickles:
+        raise ValueError("give at least one of --train, --val, --test with a pickle path")
+    m = import_pickles(pickles, args.out)
+    return f"{args.out}: {m['shapes_per_split']} shapes imported"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -90,11 +170,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             out = args.out or Path(f"{vocab.canonical_category(args.category)}_{args.seed}.png")
             cfg = ShowConfig(args.category, args.seed, args.affordance, out, args.points, args.soft)
             print(f"wrote {run_show(cfg)}")
+        elif args.command == "dataset":
+            print(run_dataset(args))
         elif args.command == "demo":
             from affsim.demo import DemoConfig, run
 
             run(DemoConfig(out=args.out))
-    except (ValueError, KeyError) as err:
+    except (ValueError, KeyError, FileNotFoundError) as err:
         print(f"affsim {args.command}: error: {err}", file=sys.stderr)
         return 2
     return 0

@@ -24,6 +24,8 @@ ParamValue = float | int | str
 # Faces are split to at most this fraction of the bounding-box diagonal before
 # hidden-face culling, so a partly covered face keeps its uncovered area.
 SURFACE_EDGE_FRACTION = 0.03
+# Soft labels outside a region never reach the 0.5 binarisation threshold.
+SOFT_OUTSIDE_MAX = 0.498
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,8 +84,8 @@ class PointSample:
         normals: (n, 3) float32 outward unit normals.
         labels: (n, 18) bool, column order :data:`affsim.vocab.AFFORDANCES`.
         part_ids: (n,) int32 index into ``LabeledObject.parts``.
-        soft_labels: (n, 18) float32 in [0, 1] with a smooth falloff outside
-            each region (1 inside), or ``None`` if not requested.
+        soft_labels: (n, 18) float32 in [0, 1]: 1 inside each region, a smooth
+            falloff below 0.5 outside it, or ``None`` if not requested.
     """
 
     xyz: np.ndarray
@@ -233,7 +235,8 @@ class LabeledObject:
             n: number of points (> 0).
             rng: the random generator to draw from (same state, same sample).
             soft: also return soft labels, 1 inside a region and
-                ``exp(-d^2 / (2 sigma^2))`` at distance ``d`` outside it.
+                ``0.5 * exp(-d^2 / (2 sigma^2))`` (below 0.5) at distance ``d``
+                outside it, so thresholding at 0.5 gives back the hard region.
             soft_sigma: falloff width in metres; default 2% of the bounding
                 box diagonal.
 
@@ -272,7 +275,10 @@ class LabeledObject:
 
 
 def soft_label_falloff(xyz: np.ndarray, labels: np.ndarray, sigma: float) -> np.ndarray:
-    """Soft labels from hard ones: 1 inside, Gaussian in the distance outside.
+    """Soft labels from hard ones: 1 inside, a Gaussian below 0.5 outside.
+
+    The outside values stay under 0.5 so that the usual binarisation of soft
+    labels (3D AffordanceNet's, at 0.5) recovers the exact hard region.
 
     Args:
         xyz: (n, 3) points.
@@ -290,5 +296,5 @@ def soft_label_falloff(xyz: np.ndarray, labels: np.ndarray, sigma: float) -> np.
         outside = ~inside
         if outside.any():
             d, _ = cKDTree(xyz[inside]).query(xyz[outside])
-            out[outside, a] = np.exp(-0.5 * (d / sigma) ** 2)
+            out[outside, a] = np.minimum(0.5 * np.exp(-0.5 * (d / sigma) ** 2), SOFT_OUTSIDE_MAX)
     return out

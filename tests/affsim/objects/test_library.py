@@ -143,10 +143,12 @@ def test_soft_labels_fall_off_outside_regions() -> None:
     col = vocab.affordance_index("grasp")
     hard, soft = s.labels[:, col], s.soft_labels[:, col]
     assert np.all(soft[hard] == 1.0)
-    assert np.all((soft[~hard] >= 0) & (soft[~hard] < 1))
-    # nearer the handle means a higher soft label
+    assert np.all((soft[~hard] >= 0) & (soft[~hard] < 0.5)), "binarising at 0.5 gives the hard region"
+    # a Gaussian of the distance to the nearest handle point, sigma = 2% of the diagonal
     d = np.linalg.norm(s.xyz[~hard][:, None] - s.xyz[hard][None], axis=2).min(axis=1)
-    assert np.corrcoef(d, soft[~hard])[0, 1] < -0.5
+    sigma = 0.02 * np.linalg.norm(obj.extents)
+    expected = np.minimum(0.5 * np.exp(-0.5 * (d / sigma) ** 2), 0.498)
+    assert np.allclose(soft[~hard], expected, atol=1e-5)
 
 
 @pytest.mark.parametrize(

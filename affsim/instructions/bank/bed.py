@@ -1,0 +1,77 @@
+"""Reasoning questions for Bed."""
+
+from affsim.instructions.types import Question as Q
+
+QUESTIONS = {
+    "lay": (
+        Q("I'm exhausted after a long shift; which part of the bed do I stretch out on to sleep?",
+          "After a tiring shift, where on the bed should I stretch out to get some sleep?"),
+        Q("Where should a patient lie flat on this bed while the nurse checks them over?",
+          "For a nurse's check-up, which part of the bed does the patient rest flat on?"),
+        Q("Which part of the bed do I cover with a fresh fitted sheet before going to sleep?",
+          "Making up the bed with a clean fitted sheet, what part does it go over for sleeping?"),
+        Q("The toddler fell asleep in my arms; where on the bed do I put him down to nap?",
+          "Where on this bed should I set the sleeping toddler down for his nap?"),
+        Q("Which part of the bed is the flat surface my whole body rests on at night?",
+          "At night, what flat part of the bed takes my whole body while I sleep?"),
+        Q("A robot is asked to spread a duvet where people "
+          "sleep; which part of the bed should it cover?",
+          "Where should the robot spread the duvet on this bed so it covers the sleeping area?"),
+        Q("I have a sore back and need to lie down flat; where on the bed do I go?",
+          "With my aching back, which part of the bed can I rest flat on?"),
+        Q("Which part of the bed should I lay on to take a quick nap?",
+          "To have a short nap, what part of the bed do I lie on?"),
+        Q("Where on this bed can two people stretch out side by side to sleep?",
+          "For two of us sleeping next to each other, which part of the bed do we lie on?"),
+        Q("Which part of the bed should I brush crumbs off before I lie down to sleep?",
+          "Before I settle in for the night, where on the bed do I sweep away the crumbs?"),
+    ),
+    "sit": (
+        Q("I'm putting on my socks; where on the bed should I perch for a moment?",
+          "While getting my socks on, which part of the bed can I perch on briefly?"),
+        Q("Seeing a sick friend in hospital, where on the "
+          "bed can I take a seat without crowding them?",
+          "Which part of my friend's hospital bed could I be seated on without disturbing them?"),
+        Q("Before swinging their legs up, where does an "
+          "elderly person first rest seated on the bed?",
+          "Where on the bed should an older person be seated before raising their legs into it?"),
+        Q("Which part of the bed can I plop down on with my feet still on the floor?",
+          "With both feet on the ground, what part of the bed do I drop onto to be seated?"),
+        Q("A robot is helping someone get up; where should they sit on the bed first?",
+          "When the robot helps a person rise, which part of the bed do they sit on first?"),
+        Q("This tiny dorm room has no chair; where on the bed can my guest be seated?",
+          "No chairs in this small dorm, so which part of the bed should a guest take a seat on?"),
+        Q("While folding the laundry, where on the bed do I settle myself down?",
+          "Which part of the bed do I perch on as I fold the clean washing?"),
+        Q("Which part of the bed is the right height to sit on, like a bench?",
+          "What part of this bed can I use as a bench to sit down?"),
+        Q("The doctor asks me to wait on the bed with my legs dangling; where do I go?",
+          "Told to wait with my legs hanging down, which part of the bed do I perch on?"),
+        Q("During a long phone call, which part of the bed near the rail can I be seated on?",
+          "The side rail looks sturdy; where on this bed "
+          "can I take a seat while I'm on the phone?"),
+    ),
+    "support": (
+        Q("I want to read in bed; which part of the bed do I lean my back against?",
+          "Reading a novel in bed, what part of it can I rest my back against?"),
+        Q("Where do I prop the pillows so I can watch TV upright in bed?",
+          "To watch TV propped up in bed, what part do I stack the pillows against?"),
+        Q("Which part of the bed stops my pillow sliding off the end where my head goes?",
+          "What part at the head of the bed keeps the pillow from falling off?"),
+        Q("Recovering from a cold, I need to rest upright; which part of the bed braces my back?",
+          "Propped up while I'm sick, which part of the bed holds my back upright?"),
+        Q("Having breakfast in bed, where can I rest my head and shoulders back against?",
+          "Eating breakfast in bed, what part of it can my head and shoulders lean back on?"),
+        Q("My neck hurts from lying flat; what part of the bed can I prop myself against?",
+          "Tired of lying flat with a sore neck, what "
+          "part of the bed do I brace myself up against?"),
+        Q("Where should a wedge pillow go on this bed so it has something firm behind it?",
+          "What firm part of the bed does a wedge pillow rest against?"),
+        Q("Nursing a baby in bed, which part of it can the mother lean her back on?",
+          "Where on the bed does a breastfeeding mother rest her back while upright?"),
+        Q("Which part of the bed should support my back while I work on a laptop?",
+          "Working on a laptop in bed, what part of it can support my back?"),
+        Q("Which part at the head of the bed is padded so leaning on it is comfortable?",
+          "What part at the top end of the bed is cushioned for resting my back on?"),
+    ),
+}

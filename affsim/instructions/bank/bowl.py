@@ -1,0 +1,77 @@
+"""Reasoning questions for Bowl."""
+
+from affsim.instructions.types import Question as Q
+
+QUESTIONS = {
+    "contain": (
+        Q("Where do the cereal and milk go in this bowl at breakfast?",
+          "When I make breakfast, which part of the bowl do the cereal and milk fill?"),
+        Q("I'm whisking eggs; which part of the bowl holds them while I beat them?",
+          "Beating eggs, where in the bowl do they stay while I whisk?"),
+        Q("Which part of the bowl keeps the soup from spilling onto the tray?",
+          "What part of this bowl holds the soup so it doesn't run onto the tray?"),
+        Q("Using this bowl as a fruit bowl on the table, which part do the apples rest in?",
+          "Where do I put the fruit so this bowl keeps it on the table?"),
+        Q("Which part of the dog's bowl should I fill with fresh water?",
+          "Where in the dog's bowl does the fresh water go?"),
+        Q("How much popcorn fits is decided by which part of this bowl?",
+          "Which part of the bowl sets how much popcorn I can pile in?"),
+        Q("Which part of the bowl should I scrub after the porridge has dried in it?",
+          "The porridge dried on; what part of the bowl do I need to scrub clean inside?"),
+        Q("Where should a robot drop the chopped vegetables so they're kept in this bowl?",
+          "For the robot to collect diced vegetables, into which part of the bowl do they go?"),
+        Q("Where do I put the ice and cans to chill drinks in this large bowl?",
+          "Chilling drinks for a party, where in the big bowl go the ice and the cans?"),
+        Q("Which part of the bowl is meant to contain the salad I toss?",
+          "What part of this bowl holds the salad while I toss it?"),
+    ),
+    "wrap_grasp": (
+        Q("The soup is warm, not hot; where do I cup this bowl in my hands to sip from it?",
+          "Drinking warm broth straight from the bowl, where do my palms go around it?"),
+        Q("Where should I put my hands around the bowl to carry it steadily to the table?",
+          "Carrying the bowl to the table, where do I "
+          "circle my hands around it to keep it steady?"),
+        Q("A robot hand wants an enveloping hold on this bowl; which part should it close around?",
+          "For the robot to hug the bowl with its fingers, which outer part does it surround?"),
+        Q("The bowl of ramen is pleasantly warm; where can I clasp it to warm my chilly hands?",
+          "To warm cold hands on a warm bowl of ramen, which part do I clasp?"),
+        Q("Which outer part of the bowl do my fingers curl around when I bring it up to drink?",
+          "Sipping straight from the bowl, which part of its outside do I hug with my fingers?"),
+        Q("Mixing batter with one hand, where does my other "
+          "hand hold around the bowl to keep it still?",
+          "While I stir the batter, which part of the bowl "
+          "does my free hand encircle to stop it spinning?"),
+        Q("Where do I cradle this bowl in my palm when eating rice with chopsticks?",
+          "Eating rice with chopsticks, which part of the bowl rests cupped in my hand?"),
+        Q("Which part of the bowl should I encircle with both hands to pass it to grandma?",
+          "Handing the bowl to grandma, where do both my hands go around it?"),
+        Q("Where should I wrap my hands around this bowl "
+          "to take it away without touching the food?",
+          "To clear the bowl away without my fingers in the food, where do I grasp around it?"),
+        Q("Which part of the bowl is curved so my whole hand fits around it?",
+          "What part of this bowl is shaped for my entire hand to go around it?"),
+    ),
+    "pour": (
+        Q("Which edge of the bowl do I tip the soup over to get it back into the pot?",
+          "Tipping the soup back into the pot, over which part of the bowl does it flow?"),
+        Q("Which part of the bowl should I drain the pasta water over into the sink?",
+          "Emptying the pasta water into the sink, across which part of the bowl does it spill?"),
+        Q("I'm scraping the batter into a cake tin; which part of the bowl does it slide over?",
+          "Transferring batter into the cake tin, what part of the bowl does it run over?"),
+        Q("Which part of the bowl should I wipe after tipping out the gravy so it doesn't drip?",
+          "After emptying the gravy, what edge of the bowl do I wipe to stop drips?"),
+        Q("Where should a robot aim the bowl's edge to empty the water into the plant pot?",
+          "To empty water into the plant pot, which edge "
+          "of the bowl should the robot hold over it?"),
+        Q("Which part of the bowl touches my lips when I slurp the last of the broth?",
+          "Slurping down the rest of the broth, what part of the bowl meets my mouth?"),
+        Q("To tip the beaten eggs into the frying pan, which edge of the bowl do I tilt toward it?",
+          "Which edge of the bowl faces the frying pan as I tip the eggs out?"),
+        Q("Where does the water leave the bowl when I empty it after soaking beans?",
+          "After soaking the beans, from which part of the bowl does the water run out?"),
+        Q("Which part of the bowl should I pour from to avoid splashing?",
+          "To pour without splashing, what part of the bowl do I let the liquid leave from?"),
+        Q("Where on this bowl would a pouring spout be, if it had one?",
+          "Which part of the bowl acts like a spout when I tilt it?"),
+    ),
+}

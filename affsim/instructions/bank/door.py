@@ -1,0 +1,77 @@
+"""Reasoning questions for Door."""
+
+from affsim.instructions.types import Question as Q
+
+QUESTIONS = {
+    "open": (
+        Q("Someone is knocking; which part of the door do I turn to let them in?",
+          "Hearing a knock, what part of the door do I twist to let the caller in?"),
+        Q("Where do I unlatch this door to get out of the room?",
+          "To leave the room, which part of the door releases the latch?"),
+        Q("Which part of the door should a robot rotate so the latch comes free?",
+          "For the latch to release, which part of the door should the robot turn?"),
+        Q("Everyone turns this part of the door to get in; which part should I disinfect?",
+          "During flu season, what bit of the door gets "
+          "touched by every hand and needs sanitiser?"),
+        Q("For a small child to undo the latch, which part of the door must they reach and turn?",
+          "Which part of the door would a little kid need to reach to unlatch it?"),
+        Q("The door is locked from inside; after unlocking, what do I turn to unfasten it?",
+          "Once the lock is undone, which part of the door do I twist so it comes unfastened?"),
+        Q("My hands are full of groceries; what lever on "
+          "the door can my elbow lower to free the latch?",
+          "With both hands busy, which part of the door "
+          "can I work with my elbow to release the latch?"),
+        Q("Which part of the door do I use to open it for a guest?",
+          "To let a guest in, what part do I work to open the door?"),
+        Q("The fire alarm is ringing; which part of the door do I go for to get out fast?",
+          "With the fire alarm going off, what part of the door do I reach for to escape quickly?"),
+        Q("Where do I turn to open the door when I come home?",
+          "Coming home, which part of the door do I turn to open it?"),
+    ),
+    "push": (
+        Q("My hands are full of boxes; where do I shove this door with my shoulder?",
+          "Carrying boxes, which part of the door do I nudge with my shoulder to get through?"),
+        Q("The sign says not to use the handle; where do "
+          "I press on the door to swing it away from me?",
+          "With a no-handle sign on it, which part of the "
+          "door do I lean on so it swings away from me?"),
+        Q("Which part of the door does a wheelchair's footrest bump to make it swing away?",
+          "Where should a wheelchair user's footrest meet the door to nudge it away from them?"),
+        Q("The door is stiff; where should I lean my weight to force it forward?",
+          "This stiff door won't budge; which part do I lean my body into to drive it forward?"),
+        Q("Which part of the door collects palm prints from people shoving through it?",
+          "Where do smudgy handprints build up on a door that people shove their way through?"),
+        Q("Where would a push plate be mounted on this door?",
+          "Which part of the door would I push against on my way out?"),
+        Q("A robot needs to nudge this door away from itself; which part should its arm touch?",
+          "To nudge the door away, where should the robot's arm make contact with it?"),
+        Q("In the hospital, which part of the door do nurses bump with a trolley to get through?",
+          "Which part of the door do nurses shove with a cart on their way through?"),
+        Q("Which flat part of the door should I press to close it gently behind me?",
+          "Where on its broad flat face do I put my palm to ease the door quietly shut?"),
+        Q("Where do I push the door to let the cat out into the garden?",
+          "The cat is waiting to go outside; where on the door do I shove to swing it away?"),
+    ),
+    "pull": (
+        Q("The sign says to draw the door toward me; which part do I hold?",
+          "If this door swings toward me, where do I take it to draw it in?"),
+        Q("Which part of the door do I tug to shut it behind me as I leave?",
+          "Leaving the room, what part of the door do I tug to close it after me?"),
+        Q("The wind blew the door wide; what part do I grab to haul it back toward me?",
+          "After the wind flung the door wide, which part do I take to haul it back in?"),
+        Q("A robot must swing this door toward itself; where should it hook its gripper?",
+          "For the robot to draw the door toward itself, which part should its gripper catch?"),
+        Q("The door is stuck in its frame; which part do I yank on to free it toward me?",
+          "With the door jammed in the frame, where do I yank to get it to come my way?"),
+        Q("Holding the door for people walking up, which part do I draw it back by?",
+          "To hold the door for others coming toward me, which part do I draw it back with?"),
+        Q("Which part of the door do I pull to close it?",
+          "Shutting the door means drawing it my way; where do I pull it from?"),
+        Q("Which part of the door takes my fingers when I reel it in toward me?",
+          "Reeling the door in toward my body, where do my fingers go?"),
+        Q("Where should I hold the door to pull it toward me?",
+          "What part of the door do I take to pull it my way?"),
+        Q("The dog wants in and the door swings inward; where do I grab to draw it toward me?",
+          "The dog is waiting and the door swings my way; which part do I grab to bring it to me?"),
+    ),
+}
