@@ -175,11 +175,11 @@ def test_restricted_unpickler_refuses_code(tmp_path: Path) -> None:
 
     bad = tmp_path / "evil.pkl"
     bad.write_bytes(pickle.dumps([{"semantic class": "Mug", "payload": Evil()}]))
-    with pytest.raises(an.UnsafePickleError, match="refusing to unpickle builtins.print"):
+    with pytest.raises(an.UnsafePickleError, match=r"refusing to unpickle builtins\.print"):
         an.read_pickle(bad)
     os_call = tmp_path / "os.pkl"
     os_call.write_bytes(b"cos\nsystem\n(S'echo hi'\ntR.")
-    with pytest.raises(an.UnsafePickleError, match="os.system"):
+    with pytest.raises(an.UnsafePickleError, match=r"os\.system"):
         an.safe_load(os_call)
 
 
