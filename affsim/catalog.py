@@ -83,3 +83,21 @@ def format_variants(categories: tuple[str, ...] = vocab.CATEGORIES) -> str:
             f"- **{fam.category}**: {fam.description}. Variants: {', '.join(fam.variants)}."
         )
     return "\n".join(lines)
+
+
+def format_instruction_counts(categories: tuple[str, ...] = vocab.CATEGORIES) -> str:
+    """Markdown table: how many instructions each (category, affordance) pair has per split."""
+    from affsim import instructions as ins
+
+    lines = [
+        "| category | affordance | reasoning (train) | paraphrase (held out) | open-set | templates (train) |",
+        "|---|---|---:|---:|---:|---:|",
+    ]
+    for cat in categories:
+        for aff in vocab.category_affordances(cat):
+            n_r = len(ins.instructions(cat, aff, "train", "reasoning"))
+            n_p = len(ins.instructions(cat, aff, "paraphrase", "reasoning"))
+            n_o = len(ins.instructions(cat, aff, "open", "both"))
+            n_t = len(ins.instructions(cat, aff, "train", "template"))
+            lines.append(f"| {cat} | {aff} | {n_r} | {n_p} | {n_o} | {n_t} |")
+    return "\n".join(lines)

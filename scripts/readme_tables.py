@@ -24,6 +24,7 @@ def main() -> None:
     text = README.read_text(encoding="utf-8")
     text = _replace(text, "families", catalog.format_variants())
     text = _replace(text, "part-table", catalog.format_markdown())
+    text = _replace(text, "instruction-counts", catalog.format_instruction_counts())
     write_text(README, text)
     print(f"updated {README}")
 

@@ -104,9 +104,17 @@ def test_labels_agree_with_parts(category: str) -> None:
 def test_seeds_give_meaningful_variation(category: str) -> None:
     fam = family(category)
     objs = [built(category, s) for s in SEEDS]
-    numeric = {k for k, v in objs[0].params.items() if isinstance(v, float | int)}
-    varying = [k for k in numeric if np.std([o.params[k] for o in objs]) > 0]
-    assert len(varying) >= 3, f"{category}: only {varying} vary"
+    # a parameter varies if its values differ among the seeds that draw it
+    # (variant-specific parameters exist only for their variant)
+    values: dict[str, list[float]] = {}
+    for o in objs:
+        for k, v in o.params.items():
+            if isinstance(v, float | int) and not isinstance(v, bool):
+                values.setdefault(k, []).append(float(v))
+    varying = {k for k, vs in values.items() if len(vs) > 1 and np.std(vs) > 0}
+    for o in objs:
+        mine = varying & set(o.params)
+        assert len(mine) >= 3, f"{category} seed {o.seed}: only {sorted(mine)} vary"
     variants = {o.params["variant"] for o in objs}
     for v in variants:
         assert v in fam.variants, f"{category}: variant {v!r} not declared in {fam.variants}"

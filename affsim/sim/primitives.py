@@ -1,0 +1,313 @@
+"""Action primitives whose outcome physics decides: grasp-and-lift, and touch.
+
+``grasp`` moves the welded hand through pre-grasp -> approach -> close -> lift
+-> hold (-> shake), all simulated; the object is "lifted and held" only if it
+ends up off the table, between the fingers.  ``touch`` sweeps the probe's
+sphere tip along a ray until its first contact.  Both watch for a physics
+blow-up (NaN, exploding velocity, deep penetration) and report it in the
+result rather than raising.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from affsim.sim.grasp_pose import GraspPose
+from affsim.sim.gripper import mat_to_quat
+from affsim.sim.scene import Scene
+
+MAX_SPEED = 50.0  # m/s or rad/s: any dof faster than this is a blow-up
+MAX_PENETRATION = 0.015  # m: a contact deeper than this is a blow-up
+
+
+@dataclass(frozen=True)
+class GraspConfig:
+    """Timing and thresholds of the grasp primitive."""
+
+    pregrasp_distance: float = 0.10  # m back along the approach
+    approach_time: float = 0.6  # s
+    close_time: float = 0.5  # s
+    lift_height: float = 0.10  # m
+    lift_time: float = 1.0  # s
+    hold_time: float = 1.0  # s
+    shake: bool = False  # shake after holding
+    shake_time: float = 1.0  # s
+    shake_amplitude: float = 0.02  # m
+    min_lift: float = 0.03  # m the object's centre of mass must rise (a mug hung by its handle tilts, so less than lift_height)
+    record_every: int = 10  # physics steps between trajectory samples
+
+
+@dataclass(frozen=True, eq=False)
+class Contact:
+    """One finger-object (or probe-object) contact.
+
+    Attributes:
+        position: (3,) world frame.
+        part: part id in the object, ``part_name`` its name.
+        affordances: the part's affordances (vocab order).
+        finger: 0 or 1 for the two fingers (-1 for the probe).
+    """
+
+    position: np.ndarray
+    part: int
+    part_name: str
+    affordances: tuple[str, ...]
+    finger: int
+
+
+@dataclass(frozen=True, eq=False)
+class GraspResult:
+    """Outcome of a grasp.
+
+    Attributes:
+        success: lifted and held (both fingers on the object, off the table).
+        lifted: the object's centre of mass rose at least ``min_lift`` and it
+            no longer touches the table.
+        held: both fingers touch the object at the end.
+        lift_height: how far the centre of mass rose (m).
+        contacts: finger-object contacts right after closing.
+        final_contacts: finger-object contacts at the end.
+        trajectory: {"time", "tcp", "object_pos"} arrays sampled during the run.
+        blowup: "" or what went wrong ("nan", "velocity", "penetration").
+        phase: the last phase reached.
+    """
+
+    success: bool
+    lifted: bool
+    held: bool
+    lift_height: float
+    contacts: tuple[Contact, ...]
+    final_contacts: tuple[Contact, ...]
+    trajectory: dict[str, np.ndarray] = field(repr=False)
+    blowup: str = ""
+    phase: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class TouchResult:
+    """Outcome of a touch.
+
+    Attributes:
+        hit: the probe touched the object before the end of the ray.
+        contact: the first object contact (None if none).
+        hit_table: the probe hit the table first.
+        distance: distance travelled from the start to the contact (m).
+        blowup: "" or what went wrong.
+    """
+
+    hit: bool
+    contact: Contact | None
+    hit_table: bool
+    distance: float
+    blowup: str = ""
+
+
+def _check_blowup(scene: Scene) -> str:
+    d = scene.data
+    if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        return "nan"
+    if np.abs(d.qvel).max(initial=0.0) > MAX_SPEED:
+        return "velocity"
+    if d.ncon and d.contact.dist[: d.ncon].min() < -MAX_PENETRATION:
+        return "penetration"
+    return ""
+
+
+def _touches_table(scene: Scene) -> bool:
+    d = scene.data
+    for i in range(d.ncon):
+        c = d.contact[i]
+        pair = (int(c.geom1), int(c.geom2))
+        if scene.table_geom in pair and max(scene.geom_part[g] for g in pair) >= 0:
+            return True
+    return False
+
+
+def finger_contacts(scene: Scene) -> tuple[Contact, ...]:
+    """Contacts between either finger and the object, now."""
+    m, d = scene.model, scene.data
+    out = []
+    names = scene.obj.part_names
+    for i in range(d.ncon):
+        c = d.contact[i]
+        g1, g2 = int(c.geom1), int(c.geom2)
+        for obj_g, other in ((g1, g2), (g2, g1)):
+            part = scene.geom_part[obj_g]
+            if part < 0:
+                continue
+            body = m.geom_bodyid[other]
+            if body in scene.finger_bodies:
+                finger = int(np.flatnonzero(scene.finger_bodies == body)[0])
+                p = scene.obj.parts[part]
+                affs = tuple(sorted(p.affordances))
+                out.append(Contact(c.pos.copy(), int(part), names[part], affs, finger))
+    return tuple(out)
+
+
+def _set_hand(scene: Scene, pos: np.ndarray, quat: np.ndarray, *, teleport: bool) -> None:
+    d = scene.data
+    d.mocap_pos[scene.hand_mocap] = pos
+    d.mocap_quat[scene.hand_mocap] = quat
+    if teleport:
+        d.qpos[scene.hand_qpos : scene.hand_qpos + 3] = pos
+        d.qpos[scene.hand_qpos + 3 : scene.hand_qpos + 7] = quat
+        d.qvel[scene.hand_dof : scene.hand_dof + 6] = 0
+
+
+class _Runner:
+    """Steps the scene, records the trajectory, stops at a blow-up."""
+
+    def __init__(self, scene: Scene, every: int) -> None:
+        self.scene, self.every, self.blowup = scene, every, ""
+        self.log: dict[str, list] = {"time": [], "tcp": [], "object_pos": []}
+        self.steps = 0
+
+    def run(self, n: int, mocap_path=None) -> bool:
+        s = self.scene
+        for k in range(n):
+            if mocap_path is not None:
+                s.data.mocap_pos[s.hand_mocap] = mocap_path((k + 1) / n)
+            mujoco.mj_step(s.model, s.data)
+            self.steps += 1
+            if self.steps % self.every == 0:
+                self.log["time"].append(float(s.data.time))
+                self.log["tcp"].append(s.data.xpos[s.hand_body].copy())
+                self.log["object_pos"].append(s.data.xipos[s.object_body].copy())
+                self.blowup = _check_blowup(s)
+                if self.blowup:
+                    return False
+        return True
+
+    def trajectory(self) -> dict[str, np.ndarray]:
+        return {k: np.asarray(v) for k, v in self.log.items()}
+
+
+def grasp(scene: Scene, pose: GraspPose, cfg: GraspConfig = GraspConfig()) -> GraspResult:
+    """Execute a grasp at ``pose`` (TCP position, hand rotation, opening width).
+
+    Returns a GraspResult; never raises on a physics failure.
+    """
+    m, d = scene.model, scene.data
+    dt = m.opt.timestep
+    steps = lambda seconds: max(1, int(round(seconds / dt)))  # noqa: E731
+    quat = mat_to_quat(pose.rotation)
+    target = np.asarray(pose.position, dtype=float)
+    pre = target - cfg.pregrasp_distance * pose.approach
+    half = float(np.clip(pose.width, 0.0, scene.cfg.gripper.max_opening)) / 2
+    d.ctrl[scene.actuators] = half
+    d.qpos[scene.finger_qpos] = half
+    _set_hand(scene, pre, quat, teleport=True)
+    mujoco.mj_forward(m, d)
+    com0 = d.xipos[scene.object_body].copy()
+    run = _Runner(scene, cfg.record_every)
+    phase = "approach"
+    ok = run.run(steps(cfg.approach_time), lambda u: pre + u * (target - pre))
+    contacts: tuple[Contact, ...] = ()
+    if ok:
+        phase = "close"
+        d.ctrl[scene.actuators] = 0.0
+        ok = run.run(steps(cfg.close_time))
+        contacts = finger_contacts(scene)
+    if ok:
+        phase = "lift"
+        up = np.array([0.0, 0.0, cfg.lift_height])
+        ok = run.run(steps(cfg.lift_time), lambda u: target + (3 * u**2 - 2 * u**3) * up)
+    if ok:
+        phase = "hold"
+        ok = run.run(steps(cfg.hold_time))
+    if ok and cfg.shake:
+        phase = "shake"
+        top = target + np.array([0.0, 0.0, cfg.lift_height])
+        axis = pose.rotation[:, 0]
+        ok = run.run(
+            steps(cfg.shake_time),
+            lambda u: top + cfg.shake_amplitude * np.sin(6 * np.pi * u) * axis,
+        )
+    final = finger_contacts(scene) if ok else ()
+    rise = float(d.xipos[scene.object_body][2] - com0[2]) if ok else 0.0
+    fingers = {c.finger for c in final}
+    lifted = rise >= cfg.min_lift and not _touches_table(scene)
+    held = fingers == {0, 1}
+    return GraspResult(
+        success=bool(ok and lifted and held),
+        lifted=bool(lifted),
+        held=bool(held),
+        lift_height=rise,
+        contacts=contacts,
+        final_contacts=final,
+        trajectory=run.trajectory(),
+        blowup=run.blowup,
+        phase=phase,
+    )
+
+
+def touch(
+    scene: Scene,
+    start: np.ndarray,
+    direction: np.ndarray,
+    *,
+    max_distance: float = 0.3,
+    step: float = 0.002,
+) -> TouchResult:
+    """Sweep the probe tip from ``start`` along ``direction`` to its first contact.
+
+    The sweep is kinematic (the object does not move while the probe
+    approaches); the first contact is located to 0.1 mm by bisection.
+    """
+    m, d = scene.model, scene.data
+    u = np.asarray(direction, dtype=float)
+    u = u / np.linalg.norm(u)
+    p0 = np.asarray(start, dtype=float)
+    scene.park_tools()
+    # Orient the probe so its shaft trails behind the tip.
+    d.mocap_quat[scene.probe_mocap] = mat_to_quat(_frame_z(u))
+
+    def contact_at(s: float):
+        d.mocap_pos[scene.probe_mocap] = p0 + s * u
+        mujoco.mj_forward(m, d)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            if scene.probe_tip in (g1, g2):
+                other = g2 if g1 == scene.probe_tip else g1
+                return other, c.pos.copy()
+        return None
+
+    lo, hi, found = 0.0, None, None
+    s = 0.0
+    while s <= max_distance:
+        found = contact_at(s)
+        if found is not None:
+            hi = s
+            break
+        lo = s
+        s += step
+    if hi is None:
+        scene.park_tools()
+        return TouchResult(False, None, False, max_distance)
+    while hi - lo > 1e-4:
+        mid = (lo + hi) / 2
+        hit = contact_at(mid)
+        if hit is None:
+            lo = mid
+        else:
+            hi, found = mid, hit
+    geom, pos = found
+    blowup = _check_blowup(scene)
+    scene.park_tools()
+    part = int(scene.geom_part[geom])
+    if part < 0:
+        return TouchResult(False, None, geom == scene.table_geom, hi, blowup)
+    p = scene.obj.parts[part]
+    c = Contact(pos, part, p.name, tuple(sorted(p.affordances)), -1)
+    return TouchResult(True, c, False, hi, blowup)
+
+
+def _frame_z(z: np.ndarray) -> np.ndarray:
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(z, x), z], axis=1)

@@ -1,0 +1,280 @@
+"""A MuJoCo scene: a table, one LabeledObject as a free body, a gripper, a probe.
+
+Built with ``mujoco.MjSpec``.  The object is one body whose collision geoms are
+its convex pieces, each named ``object/{part}/{k}`` so that a contact maps to
+a part and its affordances; its visual meshes are separate geoms
+(``object/visual/{part}``, no collisions) used for rendering and segmentation.
+Mass, centre of mass and inertia are set explicitly from the object's
+materials.  The table top is the plane z = 0 of the world, which is also the
+object frame's resting plane.
+
+Compiled models are cached per object (by content), so a new episode with the
+same object only resets the state.  A Scene pickles: the MuJoCo model is
+rebuilt on unpickling and renderers are created lazily by the sensors.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import mujoco
+import numpy as np
+
+from affsim.objects.labeled import LabeledObject
+from affsim.sim import gripper as grip
+from affsim.sim.grasp_pose import GripperSpec
+from affsim.sim.physics import PhysicsConfig
+
+OBJECT = "object"
+TABLE = "table"
+MAX_CAMERAS = 8  # sensor cameras baked into every model; poses are set at run time
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """What goes into a scene besides the object."""
+
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    gripper: GripperSpec = field(default_factory=GripperSpec)
+    dynamics: grip.GripperDynamics = field(default_factory=grip.GripperDynamics)
+    table_size: float = 3.0  # m, side of the square table/floor slab
+    settle_time: float = 0.3  # s simulated after placing the object
+
+
+def _object_key(obj: LabeledObject) -> str:
+    h = hashlib.sha256(obj.category.encode())
+    for p in obj.parts:
+        h.update(p.name.encode())
+        for q in p.pieces:
+            h.update(np.ascontiguousarray(q.vertices, dtype=np.float64).tobytes())
+    return h.hexdigest()
+
+
+def _add_object(spec: mujoco.MjSpec, obj: LabeledObject, cfg: SceneConfig) -> None:
+    mp = obj.mass_properties
+    body = spec.worldbody.add_body(name=OBJECT, pos=[0, 0, 0])
+    body.add_freejoint(name=f"{OBJECT}/free")
+    body.explicitinertial = True
+    body.mass = float(mp.mass)
+    body.ipos = [float(x) for x in mp.com]
+    inertia = mp.inertia
+    body.fullinertia = [
+        inertia[0, 0],
+        inertia[1, 1],
+        inertia[2, 2],
+        inertia[0, 1],
+        inertia[0, 2],
+        inertia[1, 2],
+    ]
+    phys = cfg.physics
+    for part in obj.parts:
+        for k, piece in enumerate(part.pieces):
+            mesh = f"{OBJECT}/{part.name}/{k}"
+            spec.add_mesh(
+                name=mesh,
+                uservert=piece.vertices.reshape(-1).tolist(),
+                userface=piece.faces.reshape(-1).tolist(),
+            )
+            body.add_geom(
+                name=mesh,
+                type=mujoco.mjtGeom.mjGEOM_MESH,
+                meshname=mesh,
+                group=3,
+                friction=list(phys.object_friction),
+                condim=phys.condim,
+                solref=list(phys.contact_solref),
+                solimp=list(phys.contact_solimp),
+                rgba=[0.5, 0.5, 0.8, 0.5],
+            )
+        vis = f"{OBJECT}/visual/{part.name}"
+        spec.add_mesh(
+            name=vis,
+            uservert=part.mesh.vertices.reshape(-1).tolist(),
+            userface=part.mesh.faces.reshape(-1).tolist(),
+            inertia=mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL,
+        )
+        body.add_geom(
+            name=vis,
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=vis,
+            contype=0,
+            conaffinity=0,
+            group=1,
+            rgba=[0.75, 0.72, 0.65, 1],
+        )
+
+
+def build_spec(obj: LabeledObject, cfg: SceneConfig = SceneConfig()) -> mujoco.MjSpec:
+    """The MjSpec of a scene around ``obj`` (uncompiled, for inspection or editing)."""
+    spec = mujoco.MjSpec()
+    spec.modelname = f"affsim_{obj.category}_{obj.seed}"
+    # "auto": bodies with an explicit inertial (the object: mass from its
+    # materials) keep it; the gripper's come from its geoms' masses.
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_AUTO
+    cfg.physics.apply(spec)
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 960
+    spec.visual.quality.shadowsize = 0
+    half = cfg.table_size / 2
+    spec.worldbody.add_geom(
+        name=TABLE,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[half, half, 0.02],
+        pos=[0, 0, -0.02],
+        friction=list(cfg.physics.table_friction),
+        rgba=[0.55, 0.45, 0.35, 1],
+    )
+    spec.worldbody.add_light(
+        name="key", pos=[0.5, -0.5, 2.0], dir=[-0.25, 0.25, -1], castshadow=False
+    )
+    for i in range(MAX_CAMERAS):
+        spec.worldbody.add_camera(name=f"sensor/{i}", pos=[0, -1, 0.5], fovy=45.0)
+    _add_object(spec, obj, cfg)
+    grip.add_gripper(spec, cfg.gripper, cfg.dynamics, cfg.physics)
+    grip.add_probe(spec, cfg.gripper)
+    return spec
+
+
+@lru_cache(maxsize=32)
+def _compiled(key: str, obj: LabeledObject, cfg: SceneConfig) -> mujoco.MjModel:
+    del key  # part of the cache key only
+    return build_spec(obj, cfg).compile()
+
+
+def compile_model(obj: LabeledObject, cfg: SceneConfig = SceneConfig()) -> mujoco.MjModel:
+    """The compiled model for ``obj``, cached by the object's content and ``cfg``."""
+    return _compiled(_object_key(obj), obj, cfg)
+
+
+class Scene:
+    """A live simulation of one object on the table with the gripper and probe.
+
+    Names are resolved to ids once, here; everything else reads state by them.
+
+    Attributes:
+        obj: the LabeledObject.
+        cfg: the SceneConfig.
+        model, data: MuJoCo model (shared, cached) and this scene's data.
+        geom_part: (ngeom,) part id of each object geom (collision or visual), -1 elsewhere.
+    """
+
+    def __init__(self, obj: LabeledObject, cfg: SceneConfig = SceneConfig()) -> None:
+        self.obj = obj
+        self.cfg = cfg
+        self._build()
+
+    def _build(self) -> None:
+        m = self.model = compile_model(self.obj, self.cfg)
+        self.data = mujoco.MjData(m)
+        self.object_body = m.body(OBJECT).id
+        self.object_qpos = m.jnt_qposadr[m.joint(f"{OBJECT}/free").id]
+        self.object_dof = m.jnt_dofadr[m.joint(f"{OBJECT}/free").id]
+        self.hand_body = m.body(grip.HAND).id
+        self.hand_qpos = m.jnt_qposadr[m.joint("gripper/free").id]
+        self.hand_dof = m.jnt_dofadr[m.joint("gripper/free").id]
+        self.hand_mocap = m.body_mocapid[m.body(grip.MOCAP).id]
+        self.probe_mocap = m.body_mocapid[m.body(grip.PROBE).id]
+        self.finger_qpos = np.array([m.jnt_qposadr[m.joint(j).id] for j in grip.FINGER_JOINTS])
+        self.actuators = np.array([m.actuator(a).id for a in grip.ACTUATORS])
+        self.pad_geoms = np.array([m.geom(p).id for p in grip.PADS])
+        self.finger_bodies = np.array([m.body(b).id for b in grip.FINGERS])
+        self.probe_tip = m.geom(grip.PROBE_TIP).id
+        self.table_geom = m.geom(TABLE).id
+        self.cameras = np.array([m.camera(f"sensor/{i}").id for i in range(MAX_CAMERAS)])
+        part_index = {p.name: i for i, p in enumerate(self.obj.parts)}
+        self.geom_part = np.full(m.ngeom, -1, dtype=np.int64)
+        self.visual_geom = np.zeros(m.ngeom, dtype=bool)
+        for g in range(m.ngeom):
+            name = m.geom(g).name
+            if name.startswith(f"{OBJECT}/visual/"):
+                self.geom_part[g] = part_index[name.split("/", 2)[2]]
+                self.visual_geom[g] = True
+            elif name.startswith(f"{OBJECT}/"):
+                self.geom_part[g] = part_index[name.split("/")[1]]
+        self.gripper_geoms = np.array(
+            [g for g in range(m.ngeom) if m.geom(g).name.startswith("gripper/")], dtype=np.int64
+        )
+        mujoco.mj_resetData(m, self.data)
+        self.park_tools()
+
+    # ------------------------------------------------------------------ state
+
+    def park_tools(self) -> None:
+        """Move hand and probe far above the scene, fingers open."""
+        d = self.data
+        d.mocap_pos[self.hand_mocap] = grip.PARK_HAND
+        d.mocap_quat[self.hand_mocap] = [1, 0, 0, 0]
+        d.qpos[self.hand_qpos : self.hand_qpos + 3] = grip.PARK_HAND
+        d.qpos[self.hand_qpos + 3 : self.hand_qpos + 7] = [1, 0, 0, 0]
+        d.qvel[self.hand_dof : self.hand_dof + 6] = 0
+        d.qpos[self.finger_qpos] = self.cfg.gripper.max_opening / 2
+        d.ctrl[self.actuators] = self.cfg.gripper.max_opening / 2
+        d.mocap_pos[self.probe_mocap] = grip.PARK_PROBE
+        mujoco.mj_forward(self.model, d)
+
+    def place_object(self, position: np.ndarray, yaw: float, *, settle: bool = True) -> None:
+        """Put the object's frame at ``position`` turned by ``yaw`` about z, at rest."""
+        d = self.data
+        q = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+        pos = np.asarray(position, dtype=float).copy()
+        pos[2] = max(pos[2], 0.0) + 1e-4  # never start inside the table
+        d.qpos[self.object_qpos : self.object_qpos + 3] = pos
+        d.qpos[self.object_qpos + 3 : self.object_qpos + 7] = q
+        d.qvel[self.object_dof : self.object_dof + 6] = 0
+        self.park_tools()
+        if settle:
+            self.step(int(round(self.cfg.settle_time / self.model.opt.timestep)))
+            d.qvel[self.object_dof : self.object_dof + 6] = 0
+            mujoco.mj_forward(self.model, d)
+
+    def step(self, n: int = 1) -> None:
+        mujoco.mj_step(self.model, self.data, nstep=int(n))
+
+    def object_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """(position (3,), rotation (3, 3)) of the object frame in the world."""
+        return self.data.xpos[self.object_body].copy(), self.data.xmat[self.object_body].reshape(
+            3, 3
+        ).copy()
+
+    def to_world(self, points: np.ndarray) -> np.ndarray:
+        """Object-frame points (n, 3) -> world frame."""
+        p, r = self.object_pose()
+        return np.asarray(points, dtype=np.float64) @ r.T + p
+
+    def to_object(self, points: np.ndarray) -> np.ndarray:
+        """World points (n, 3) -> object frame."""
+        p, r = self.object_pose()
+        return (np.asarray(points, dtype=np.float64) - p) @ r
+
+    def state(self) -> dict[str, np.ndarray]:
+        d = self.data
+        return {
+            "qpos": d.qpos.copy(),
+            "qvel": d.qvel.copy(),
+            "mocap_pos": d.mocap_pos.copy(),
+            "mocap_quat": d.mocap_quat.copy(),
+            "ctrl": d.ctrl.copy(),
+            "time": np.array(d.time),
+        }
+
+    def set_state(self, s: dict[str, np.ndarray]) -> None:
+        d = self.data
+        d.qpos[:], d.qvel[:], d.mocap_pos[:], d.mocap_quat[:], d.ctrl[:] = (
+            s["qpos"],
+            s["qvel"],
+            s["mocap_pos"],
+            s["mocap_quat"],
+            s["ctrl"],
+        )
+        d.time = float(s["time"])
+        mujoco.mj_forward(self.model, d)
+
+    def __getstate__(self) -> dict:
+        return {"obj": self.obj, "cfg": self.cfg, "state": self.state()}
+
+    def __setstate__(self, st: dict) -> None:
+        self.obj, self.cfg = st["obj"], st["cfg"]
+        self._build()
+        self.set_state(st["state"])
