@@ -192,7 +192,7 @@ def grasp(scene: Scene, pose: GraspPose, cfg: GraspConfig = GraspConfig()) -> Gr
     """
     m, d = scene.model, scene.data
     dt = m.opt.timestep
-    steps = lambda seconds: max(1, int(round(seconds / dt)))  # noqa: E731
+    steps = lambda seconds: max(1, round(seconds / dt))  # noqa: E731
     quat = mat_to_quat(pose.rotation)
     target = np.asarray(pose.position, dtype=float)
     pre = target - cfg.pregrasp_distance * pose.approach

@@ -225,7 +225,7 @@ class Scene:
         d.qvel[self.object_dof : self.object_dof + 6] = 0
         self.park_tools()
         if settle:
-            self.step(int(round(self.cfg.settle_time / self.model.opt.timestep)))
+            self.step(round(self.cfg.settle_time / self.model.opt.timestep))
             d.qvel[self.object_dof : self.object_dof + 6] = 0
             mujoco.mj_forward(self.model, d)
 
