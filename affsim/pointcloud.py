@@ -41,13 +41,24 @@ def farthest_point_sample(points: np.ndarray, k: int, rng: np.random.Generator) 
     if k >= n:
         extra = rng.choice(n, size=k - n, replace=True) if k > n else np.zeros(0, dtype=np.int64)
         return np.concatenate([rng.permutation(n), extra]).astype(np.int64)
-    pts = np.asarray(points, dtype=np.float64)
+    # Separate coordinate columns: reducing over a length-3 axis is ~5x
+    # slower in numpy than three fused element-wise passes.
+    x, y, z = (np.ascontiguousarray(points[:, i], dtype=np.float64) for i in range(3))
     chosen = np.empty(k, dtype=np.int64)
     chosen[0] = int(rng.integers(n))
-    dist = np.sum((pts - pts[chosen[0]]) ** 2, axis=1)
-    for i in range(1, k):
-        chosen[i] = int(np.argmax(dist))
-        dist = np.minimum(dist, np.sum((pts - pts[chosen[i]]) ** 2, axis=1))
+    dist = np.full(n, np.inf)
+    tmp = np.empty(n)
+    for i in range(k):
+        if i:
+            chosen[i] = int(np.argmax(dist))
+        c = chosen[i]
+        np.subtract(x, x[c], out=tmp)
+        d = tmp * tmp
+        np.subtract(y, y[c], out=tmp)
+        d += tmp * tmp
+        np.subtract(z, z[c], out=tmp)
+        d += tmp * tmp
+        np.minimum(dist, d, out=dist)
     return chosen
 
 

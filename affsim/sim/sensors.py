@@ -1,0 +1,265 @@
+"""Point-cloud sensors: depth + segmentation cameras around the object.
+
+Each observation places ``n_cameras`` cameras on a sphere around the object
+(viewpoints drawn from the caller's rng), renders depth and segmentation
+headless (``MUJOCO_GL=egl``; shadows and reflections off), back-projects the
+object's pixels to world-frame points, fuses the views, and resamples to a
+fixed ``n_points``.  Table and gripper pixels are dropped by segmentation.
+Labels come from the segmentation too: a pixel shows one visual geom, and
+each visual geom is one part, so labels are exact at part borders.
+
+The renderer is created on first use and dropped when pickled, so a sensor
+(or a scene holding one) can be sent to a subprocess.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from affsim.pointcloud import farthest_point_sample
+from affsim.sim.scene import MAX_CAMERAS, Scene
+
+SAMPLERS = ("fps", "voxel", "random")
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """Sensor settings."""
+
+    n_cameras: int = 3  # views fused per observation
+    width: int = 320  # pixels
+    height: int = 240
+    fovy: float = 45.0  # vertical field of view, degrees
+    distance: float | None = None  # m from the object centre; None: fit the object in view
+    elevation: tuple[float, float] = (20.0, 65.0)  # degrees above the table, drawn uniformly
+    n_points: int = 2048  # points returned
+    sampler: str = "fps"  # "fps" (farthest point), "voxel" or "random"
+    depth_noise: float = 0.0  # std of Gaussian depth noise, m
+    dropout: float = 0.0  # fraction of object pixels dropped at random
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.n_cameras <= MAX_CAMERAS:
+            raise ValueError(f"n_cameras must be in 1..{MAX_CAMERAS}, got {self.n_cameras}")
+        if self.width < 16 or self.height < 16:
+            raise ValueError(f"resolution must be at least 16x16, got {self.width}x{self.height}")
+        if not 5.0 <= self.fovy <= 120.0:
+            raise ValueError(f"fovy must be 5..120 degrees, got {self.fovy}")
+        if self.sampler not in SAMPLERS:
+            raise ValueError(f"sampler must be one of {SAMPLERS}, got {self.sampler!r}")
+        if not 0.0 <= self.dropout < 1.0 or self.depth_noise < 0:
+            raise ValueError(
+                f"need 0 <= dropout < 1 and depth_noise >= 0, got {self.dropout}, {self.depth_noise}"
+            )
+        lo, hi = self.elevation
+        if not -10.0 <= lo <= hi <= 90.0:
+            raise ValueError(f"elevation range must lie in -10..90 degrees, got {self.elevation}")
+        if self.n_points <= 0:
+            raise ValueError(f"n_points must be positive, got {self.n_points}")
+
+
+@dataclass(frozen=True, eq=False)
+class PointCloud:
+    """A fused observation.
+
+    Attributes:
+        points: (N, 3) float32 world frame.
+        labels: (N, 18) bool ground-truth affordances.
+        part_ids: (N,) int32 part of each point.
+        camera_positions: (K, 3) where the cameras were.
+        normals: (N, 3) float32 surface normals of the rendered faces (world).
+    """
+
+    points: np.ndarray
+    labels: np.ndarray
+    part_ids: np.ndarray
+    camera_positions: np.ndarray
+    normals: np.ndarray
+
+
+def look_at(position: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Camera rotation (3, 3): MuJoCo cameras look along -z with +y up."""
+    fwd = np.asarray(target, float) - np.asarray(position, float)
+    fwd /= np.linalg.norm(fwd)
+    z = -fwd
+    up = np.array([0.0, 0.0, 1.0]) if abs(z[2]) < 0.99 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(up, z)
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(z, x), z], axis=1)
+
+
+class PointCloudSensor:
+    """Renders fused, labelled point clouds of a scene's object."""
+
+    def __init__(self, cfg: CameraConfig = CameraConfig()) -> None:
+        os.environ.setdefault("MUJOCO_GL", "egl")
+        self.cfg = cfg
+        self._renderer: mujoco.Renderer | None = None
+        self._model: mujoco.MjModel | None = None
+
+    def __getstate__(self) -> dict:
+        return {"cfg": self.cfg}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__(state["cfg"])
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+        self._renderer = None
+        self._model = None
+
+    def _render_ctx(self, model: mujoco.MjModel) -> mujoco.Renderer:
+        if self._renderer is None or self._model is not model:
+            self.close()
+            self._renderer = mujoco.Renderer(model, self.cfg.height, self.cfg.width)
+            self._model = model
+        return self._renderer
+
+    def viewpoints(self, scene: Scene, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """Camera positions (K, 3) on a sphere around the object, and its centre."""
+        obj_lo, obj_hi = scene.obj.bounds
+        corners = np.array(
+            [
+                [x, y, z]
+                for x in (obj_lo[0], obj_hi[0])
+                for y in (obj_lo[1], obj_hi[1])
+                for z in (obj_lo[2], obj_hi[2])
+            ]
+        )
+        world = scene.to_world(corners)
+        centre = world.mean(axis=0)
+        radius = float(np.linalg.norm(world - centre, axis=1).max())
+        half = np.deg2rad(self.cfg.fovy) / 2
+        dist = self.cfg.distance or 1.15 * radius / np.sin(
+            half * min(1.0, self.cfg.width / self.cfg.height)
+        )
+        k = self.cfg.n_cameras
+        az = (
+            rng.uniform(0, 2 * np.pi)
+            + 2 * np.pi * np.arange(k) / k
+            + rng.uniform(-0.3, 0.3, size=k)
+        )
+        el = np.deg2rad(rng.uniform(*self.cfg.elevation, size=k))
+        dirs = np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], axis=1)
+        return centre + dist * dirs, centre
+
+    def render_view(
+        self, scene: Scene, cam: int, position: np.ndarray, target: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Depth (H, W) metres and geom-id segmentation (H, W) of one camera."""
+        m, d = scene.model, scene.data
+        cid = int(scene.cameras[cam])
+        m.cam_pos[cid] = position
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, look_at(position, target).reshape(9))
+        m.cam_quat[cid] = quat
+        m.cam_fovy[cid] = self.cfg.fovy
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_camlight(m, d)
+        r = self._render_ctx(m)
+        r.disable_segmentation_rendering()
+        r.enable_depth_rendering()
+        r.update_scene(d, camera=cid)
+        r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        depth = r.render().copy()
+        r.disable_depth_rendering()
+        r.enable_segmentation_rendering()
+        r.update_scene(d, camera=cid)
+        seg = r.render()
+        r.disable_segmentation_rendering()
+        geom = np.where(seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM), seg[..., 0], -1)
+        return depth, geom
+
+    def _backproject(
+        self, scene: Scene, cam: int, depth: np.ndarray, pix: np.ndarray
+    ) -> np.ndarray:
+        h, w = depth.shape
+        f = (h / 2) / np.tan(np.deg2rad(self.cfg.fovy) / 2)
+        v, u = pix
+        z = depth[v, u]
+        x = (u + 0.5 - w / 2) / f * z
+        y = -(v + 0.5 - h / 2) / f * z
+        p_cam = np.stack([x, y, -z], axis=1)
+        cid = int(scene.cameras[cam])
+        rot = scene.data.cam_xmat[cid].reshape(3, 3)
+        return p_cam @ rot.T + scene.data.cam_xpos[cid]
+
+    def observe(self, scene: Scene, rng: np.random.Generator) -> PointCloud:
+        """Render, fuse, label and resample one observation of the object."""
+        cfg = self.cfg
+        positions, centre = self.viewpoints(scene, rng)
+        pts, parts, normals = [], [], []
+        for k, pos in enumerate(positions):
+            depth, geom = self.render_view(scene, k, pos, centre)
+            part = np.where(geom >= 0, scene.geom_part[np.maximum(geom, 0)], -1)
+            mask = (part >= 0) & scene.visual_geom[np.maximum(geom, 0)]
+            if cfg.dropout > 0:
+                mask &= rng.random(mask.shape) >= cfg.dropout
+            pix = np.nonzero(mask)
+            if len(pix[0]) == 0:
+                continue
+            if cfg.depth_noise > 0:
+                depth = depth + rng.normal(0.0, cfg.depth_noise, size=depth.shape).astype(
+                    depth.dtype
+                )
+            p = self._backproject(scene, k, depth, pix)
+            pts.append(p)
+            parts.append(part[pix])
+            # Normals from the view: facing the camera is all a depth image tells.
+            normals.append(_normals_toward(p, pos))
+        if not pts:
+            raise RuntimeError("no camera saw the object: check the camera distance and elevation")
+        points, part_ids, nrm = np.concatenate(pts), np.concatenate(parts), np.concatenate(normals)
+        idx = resample(points, cfg.n_points, cfg.sampler, rng)
+        labels = scene.obj.part_label_matrix[part_ids[idx]]
+        return PointCloud(
+            points=points[idx].astype(np.float32),
+            labels=labels,
+            part_ids=part_ids[idx].astype(np.int32),
+            camera_positions=positions,
+            normals=nrm[idx].astype(np.float32),
+        )
+
+
+def _normals_toward(points: np.ndarray, camera: np.ndarray) -> np.ndarray:
+    v = camera - points
+    return v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-12)
+
+
+def resample(points: np.ndarray, n: int, sampler: str, rng: np.random.Generator) -> np.ndarray:
+    """Indices (n,) resampling a cloud to exactly ``n`` points.
+
+    ``fps`` first thins dense clouds on a voxel grid (keeping ~2n points) so
+    that farthest-point sampling stays fast; ``voxel`` keeps one random point
+    per occupied voxel of a grid sized to give about n voxels.
+    """
+    m = len(points)
+    if sampler == "random" or m <= n:
+        return rng.choice(m, size=n, replace=m < n)
+    if sampler == "voxel" or m > 2 * n:
+        keep = _voxel_thin(points, 2 * n if sampler == "fps" else n, rng)
+        if sampler == "voxel":
+            return keep[rng.choice(len(keep), size=n, replace=len(keep) < n)]
+        return keep[farthest_point_sample(points[keep], n, rng)]
+    return farthest_point_sample(points, n, rng)
+
+
+def _voxel_thin(points: np.ndarray, target: int, rng: np.random.Generator) -> np.ndarray:
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    extent = float(np.prod(np.maximum(hi - lo, 1e-4)))
+    size = (extent / target) ** (1 / 3)
+    for _ in range(6):
+        cells = np.floor((points - lo) / size).astype(np.int64)
+        dims = cells.max(axis=0) + 1
+        keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]  # one int per voxel
+        order = rng.permutation(len(points))
+        _, first = np.unique(keys[order], return_index=True)
+        if len(first) >= target or size < 1e-4:
+            return np.sort(order[first])
+        size *= 0.7  # a surface fills few voxels of its bounding box: refine
+    return np.sort(order[first])
