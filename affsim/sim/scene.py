@@ -16,8 +16,8 @@ rebuilt on unpickling and renderers are created lazily by the sensors.
 from __future__ import annotations
 
 import hashlib
+from collections import OrderedDict
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import mujoco
 import numpy as np
@@ -137,15 +137,25 @@ def build_spec(obj: LabeledObject, cfg: SceneConfig = SceneConfig()) -> mujoco.M
     return spec
 
 
-@lru_cache(maxsize=32)
-def _compiled(key: str, obj: LabeledObject, cfg: SceneConfig) -> mujoco.MjModel:
-    del key  # part of the cache key only
-    return build_spec(obj, cfg).compile()
+_MODEL_CACHE: OrderedDict[tuple[str, SceneConfig], mujoco.MjModel] = OrderedDict()
+MODEL_CACHE_SIZE = 32
 
 
 def compile_model(obj: LabeledObject, cfg: SceneConfig = SceneConfig()) -> mujoco.MjModel:
-    """The compiled model for ``obj``, cached by the object's content and ``cfg``."""
-    return _compiled(_object_key(obj), obj, cfg)
+    """The compiled model for ``obj``, cached by the object's content and ``cfg``.
+
+    Two LabeledObjects with the same geometry (the same category and seed)
+    share one model; scenes never write to it except camera poses.
+    """
+    key = (_object_key(obj), cfg)
+    model = _MODEL_CACHE.get(key)
+    if model is None:
+        model = _MODEL_CACHE[key] = build_spec(obj, cfg).compile()
+        if len(_MODEL_CACHE) > MODEL_CACHE_SIZE:
+            _MODEL_CACHE.popitem(last=False)
+    else:
+        _MODEL_CACHE.move_to_end(key)
+    return model
 
 
 class Scene:
@@ -215,8 +225,13 @@ class Scene:
         mujoco.mj_forward(self.model, d)
 
     def place_object(self, position: np.ndarray, yaw: float, *, settle: bool = True) -> None:
-        """Put the object's frame at ``position`` turned by ``yaw`` about z, at rest."""
+        """Put the object's frame at ``position`` turned by ``yaw`` about z, at rest.
+
+        Resets all simulation state first (including the solver's warm start),
+        so the same placement always gives the same episode, bit for bit.
+        """
         d = self.data
+        mujoco.mj_resetData(self.model, d)
         q = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
         pos = np.asarray(position, dtype=float).copy()
         pos[2] = max(pos[2], 0.0) + 1e-4  # never start inside the table
@@ -257,10 +272,13 @@ class Scene:
             "mocap_quat": d.mocap_quat.copy(),
             "ctrl": d.ctrl.copy(),
             "time": np.array(d.time),
+            "warmstart": d.qacc_warmstart.copy(),
         }
 
     def set_state(self, s: dict[str, np.ndarray]) -> None:
+        """Restore a :meth:`state`, solver warm start included, for determinism."""
         d = self.data
+        mujoco.mj_resetData(self.model, d)
         d.qpos[:], d.qvel[:], d.mocap_pos[:], d.mocap_quat[:], d.ctrl[:] = (
             s["qpos"],
             s["qvel"],
@@ -269,6 +287,7 @@ class Scene:
             s["ctrl"],
         )
         d.time = float(s["time"])
+        d.qacc_warmstart[:] = s["warmstart"]
         mujoco.mj_forward(self.model, d)
 
     def __getstate__(self) -> dict:
