@@ -20,6 +20,10 @@ Measured effect (benchmarks/sim.py, "hold" row): a mug held by its handle for
 * ``condim=4`` on object and pad geoms: adds torsional friction, which keeps
   an object hanging off-centre from spinning about the closing axis.
 * pad friction 1.2 (rubber on ceramic/plastic), object friction 0.8.
+* pad torsional friction 0.05 m: a rigid point contact has no contact patch,
+  so torsional friction stands in for the patch of compliant pads.  With
+  0.02 m one mug in ten pivoted 34 degrees about the grasp while held by its
+  handle; with 0.05 m none turns by more than 0.1 degree (benchmarks/sim.py).
 """
 
 from __future__ import annotations
@@ -49,7 +53,7 @@ class PhysicsConfig:
         2.0,
     )  # d0, dwidth, width, midpoint, power
     object_friction: tuple[float, float, float] = (0.8, 0.02, 0.0001)  # slide, torsion, roll
-    pad_friction: tuple[float, float, float] = (1.2, 0.02, 0.0001)
+    pad_friction: tuple[float, float, float] = (1.2, 0.05, 0.0001)
     table_friction: tuple[float, float, float] = (0.6, 0.005, 0.0001)
     condim: int = 4  # contact dimensionality of object and pad geoms
 

@@ -70,7 +70,8 @@ class GraspResult:
         lift_height: how far the centre of mass rose (m).
         contacts: finger-object contacts right after closing.
         final_contacts: finger-object contacts at the end.
-        trajectory: {"time", "tcp", "object_pos"} arrays sampled during the run.
+        trajectory: {"time", "tcp", "object_pos" (centre of mass),
+            "object_quat"} arrays sampled during the run.
         blowup: "" or what went wrong ("nan", "velocity", "penetration").
         phase: the last phase reached.
     """
@@ -162,7 +163,7 @@ class _Runner:
 
     def __init__(self, scene: Scene, every: int) -> None:
         self.scene, self.every, self.blowup = scene, every, ""
-        self.log: dict[str, list] = {"time": [], "tcp": [], "object_pos": []}
+        self.log: dict[str, list] = {"time": [], "tcp": [], "object_pos": [], "object_quat": []}
         self.steps = 0
 
     def run(self, n: int, mocap_path=None) -> bool:
@@ -176,6 +177,7 @@ class _Runner:
                 self.log["time"].append(float(s.data.time))
                 self.log["tcp"].append(s.data.xpos[s.hand_body].copy())
                 self.log["object_pos"].append(s.data.xipos[s.object_body].copy())
+                self.log["object_quat"].append(s.data.xquat[s.object_body].copy())
                 self.blowup = _check_blowup(s)
                 if self.blowup:
                     return False
