@@ -100,19 +100,19 @@ def main() -> None:
     scene.place_object(np.zeros(3), 0.4)
     raw, inside = step_rates(scene)
 
-    sensor1 = PointCloudSensor(CameraConfig(n_cameras=1))
-    sensor3 = PointCloudSensor(CameraConfig(n_cameras=3))
     rng = np.random.default_rng(0)
-    sensor1.observe(scene, rng)  # renderer start-up is not a per-view cost
-    sensor3.observe(scene, rng)
-    t = time.perf_counter()
-    for _ in range(a.repeats):
-        sensor1.observe(scene, rng)
-    view_ms = 1e3 * (time.perf_counter() - t) / a.repeats
-    t = time.perf_counter()
-    for _ in range(a.repeats):
-        sensor3.observe(scene, rng)
-    obs_ms = 1e3 * (time.perf_counter() - t) / a.repeats
+
+    def ms_per_observation(cfg: CameraConfig) -> float:
+        sensor = PointCloudSensor(cfg)
+        sensor.observe(scene, rng)  # renderer start-up is not a per-view cost
+        t = time.perf_counter()
+        for _ in range(a.repeats):
+            sensor.observe(scene, rng)
+        return 1e3 * (time.perf_counter() - t) / a.repeats
+
+    view_ms = ms_per_observation(CameraConfig(n_cameras=1))
+    view_fps_ms = ms_per_observation(CameraConfig(n_cameras=1, sampler="fps"))
+    obs_ms = ms_per_observation(CameraConfig(n_cameras=3))
 
     start = scene.state()
     grasp_ms, touch_ms = [], []
@@ -137,8 +137,9 @@ def main() -> None:
             f"| raw `mj_step` steps/s | {raw:,.0f} |",
             f"| steps/s inside `grasp()` | {inside:,.0f} |",
             f"| ratio inside / raw | {inside / raw:.2f} |",
-            f"| ms per point-cloud view (320x240, 1 camera, 2048 points) | {view_ms:.1f} |",
-            f"| ms per fused observation (3 cameras, 2048 points) | {obs_ms:.1f} |",
+            f"| ms per point-cloud view (320x240, 1 camera, 2048 points, voxel resampling) | {view_ms:.1f} |",
+            f"| ms per point-cloud view, farthest-point resampling | {view_fps_ms:.1f} |",
+            f"| ms per fused observation (3 cameras, 2048 points, voxel) | {obs_ms:.1f} |",
             f"| ms per grasp (approach, close, lift 10 cm, hold 1 s) | {np.mean(grasp_ms):.0f} |",
             f"| ms per touch | {np.mean(touch_ms):.1f} |",
             f"| handle grasps that lifted (of 10 mugs) | {len(ok)} |",

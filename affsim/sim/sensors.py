@@ -37,7 +37,7 @@ class CameraConfig:
     distance: float | None = None  # m from the object centre; None: fit the object in view
     elevation: tuple[float, float] = (20.0, 65.0)  # degrees above the table, drawn uniformly
     n_points: int = 2048  # points returned
-    sampler: str = "fps"  # "fps" (farthest point), "voxel" or "random"
+    sampler: str = "voxel"  # "voxel" (one point per cell, fast), "fps" (farthest point) or "random"
     depth_noise: float = 0.0  # std of Gaussian depth noise, m
     dropout: float = 0.0  # fraction of object pixels dropped at random
 
