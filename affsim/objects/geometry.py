@@ -175,7 +175,8 @@ def capsule(radius: float, p0: ArrayLike, p1: ArrayLike, count: int = 16) -> Sha
     if radius <= 0:
         raise ValueError(f"capsule radius must be positive, got {radius}")
     mesh = trimesh.creation.capsule(height=max(length, 1e-9), radius=radius, count=[count, count])
-    # trimesh's capsule runs along +z from 0 to height.
+    # trimesh's capsule is centred on the origin along z: shift it to span 0..length.
+    mesh.apply_translation([0.0, 0.0, length / 2])
     m = np.eye(4)
     m[:3, :3] = frame_from_z(p1 - p0 if length > 0 else [0, 0, 1])
     m[:3, 3] = p0

@@ -18,6 +18,13 @@ def test_box_and_cylinder_pieces_equal_their_surfaces() -> None:
     assert all(_convex_ok(p) for p in (*b.pieces, *c.pieces))
 
 
+def test_capsule_spans_its_end_points() -> None:
+    c = g.capsule(0.1, (0, 0, 0), (0, 0, 1))
+    assert np.allclose(c.mesh.bounds, [[-0.1, -0.1, -0.1], [0.1, 0.1, 1.1]], atol=1e-3)
+    d = g.capsule(0.02, (1, 1, 0), (1, 2, 0))
+    assert np.allclose(d.mesh.bounds[:, 1], [0.98, 2.02], atol=1e-3)
+
+
 def test_convex_mesh_has_outward_normals() -> None:
     rng = np.random.default_rng(0)
     m = g.convex_mesh(rng.normal(size=(50, 3)))

@@ -1,0 +1,61 @@
+"""Success predicates and metrics of grasp and touch outcomes (pure functions)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from affsim import vocab
+from affsim.sim.primitives import Contact, GraspResult, TouchResult
+
+
+@dataclass(frozen=True)
+class GraspScore:
+    """Named success terms of one grasp.
+
+    Attributes:
+        success: lifted and held, with every finger contact inside the region.
+        lifted_and_held: the physical outcome alone.
+        contacts_in_region: fraction of finger contacts on region parts.
+        all_contacts_in_region: every contact (at least one per finger) in the region.
+    """
+
+    success: bool
+    lifted_and_held: bool
+    contacts_in_region: float
+    all_contacts_in_region: bool
+
+
+def contacts_in_region(contacts: tuple[Contact, ...], affordance: str) -> float:
+    """Fraction of contacts whose part carries ``affordance`` (0 with no contacts)."""
+    a = vocab.canonical_affordance(affordance, allow_synonyms=False)
+    if not contacts:
+        return 0.0
+    return float(np.mean([a in c.affordances for c in contacts]))
+
+
+def score_grasp(result: GraspResult, affordance: str) -> GraspScore:
+    """Grasp-v0's success: lifted and held, both fingers touching only the region."""
+    frac = contacts_in_region(result.contacts, affordance)
+    fingers = {c.finger for c in result.contacts}
+    inside = frac == 1.0 and fingers == {0, 1}
+    physical = bool(result.success)
+    return GraspScore(physical and inside, physical, frac, inside)
+
+
+def score_touch(result: TouchResult, affordance: str) -> bool:
+    """Touch-v0's success: the first contact is on a part carrying ``affordance``."""
+    a = vocab.canonical_affordance(affordance, allow_synonyms=False)
+    return bool(result.hit and result.contact is not None and a in result.contact.affordances)
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95% Wilson score interval of a success rate (0, 1 for n = 0)."""
+    if n == 0:
+        return 0.0, 1.0
+    p = successes / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return float(max(0.0, centre - half)), float(min(1.0, centre + half))

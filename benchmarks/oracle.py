@@ -1,0 +1,193 @@
+"""Oracle validation: ground-truth regions on partial-view clouds -> physical success.
+
+Run: ``python -m benchmarks.oracle [--grasp-seeds 50] [--touch-seeds 20] [--workers 2]``.
+
+For each episode an object is placed at a random pose on the table, observed
+by the point-cloud sensor (3 cameras in the upper hemisphere: a partial view),
+its ground-truth region of the asked affordance is given to the shared region
+planner, and the best plan is executed once by the physics:
+
+* grasp: success = lifted and held, every finger contact inside the region
+  (bar: >= 90% per liftable category over 50 seeds);
+* touch: success = the first probe contact is on a region part
+  (bar: >= 95% for every (category, affordance) pair).
+
+Episodes are pure functions of (category, affordance, seed), so the tables
+are reproducible; they run in worker processes in parallel.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from affsim import vocab
+from affsim.io import write_json
+from affsim.objects import make_object
+from affsim.sim.planner import plan_grasps, plan_touch
+from affsim.sim.primitives import grasp, touch
+from affsim.sim.scene import Scene
+from affsim.sim.scoring import score_grasp, score_touch, wilson_interval
+from affsim.sim.sensors import CameraConfig, PointCloudSensor
+from benchmarks.results import update_section
+
+# The liftable categories and their grasp-type affordances.
+GRASP_PAIRS: dict[str, tuple[str, ...]] = {
+    "Mug": ("grasp", "wrap_grasp"),
+    "Bottle": ("grasp", "wrap_grasp"),
+    "Knife": ("grasp",),
+    "Scissors": ("grasp",),
+    "Bowl": ("wrap_grasp",),
+    "Vase": ("wrap_grasp",),
+    "Bag": ("grasp", "lift"),
+    "Hat": ("grasp",),
+    "Earphone": ("grasp",),
+}
+GRASP_BAR, TOUCH_BAR = 0.90, 0.95
+CAMERAS = CameraConfig(n_cameras=3, elevation=(25.0, 70.0))
+
+
+@dataclass(frozen=True)
+class Episode:
+    task: str  # "grasp" or "touch"
+    category: str
+    affordance: str
+    seed: int
+
+
+def _setup(ep: Episode) -> tuple[Scene, np.random.Generator, np.ndarray, object]:
+    obj = make_object(ep.category, ep.seed)
+    rng = np.random.default_rng(
+        [ep.seed, vocab.CATEGORY_INDEX[ep.category], vocab.AFFORDANCE_INDEX[ep.affordance]]
+    )
+    scene = Scene(obj)
+    scene.place_object(np.r_[rng.uniform(-0.05, 0.05, 2), 0.0], float(rng.uniform(0, 2 * np.pi)))
+    cloud = PointCloudSensor(CAMERAS).observe(scene, rng)
+    scores = cloud.labels[:, vocab.AFFORDANCE_INDEX[ep.affordance]].astype(np.float32)
+    return scene, rng, scores, cloud
+
+
+def run_episode(ep: Episode) -> dict:
+    """One oracle episode -> a JSON-able record."""
+    scene, rng, scores, cloud = _setup(ep)
+    rec = {"task": ep.task, "category": ep.category, "affordance": ep.affordance, "seed": ep.seed}
+    if ep.task == "grasp":
+        cands = plan_grasps(cloud.points, scores, rng=rng, viewpoints=cloud.camera_positions)
+        if not cands:
+            return {
+                **rec,
+                "success": False,
+                "planned": False,
+                "lifted_and_held": False,
+                "in_region": 0.0,
+                "blowup": "",
+            }
+        res = grasp(scene, cands[0].pose)
+        sc = score_grasp(res, ep.affordance)
+        return {
+            **rec,
+            "success": sc.success,
+            "planned": True,
+            "lifted_and_held": sc.lifted_and_held,
+            "in_region": sc.contacts_in_region,
+            "blowup": res.blowup,
+        }
+    cand = plan_touch(cloud.points, scores, rng=rng, viewpoints=cloud.camera_positions)
+    if cand is None:
+        return {**rec, "success": False, "planned": False, "hit": False, "blowup": ""}
+    res = touch(scene, cand.start, cand.direction)
+    return {
+        **rec,
+        "success": score_touch(res, ep.affordance),
+        "planned": True,
+        "hit": res.hit,
+        "blowup": res.blowup,
+    }
+
+
+def episodes(grasp_seeds: int, touch_seeds: int, categories: tuple[str, ...]) -> list[Episode]:
+    eps = []
+    for cat in categories:
+        for aff in GRASP_PAIRS.get(cat, ()):
+            eps += [Episode("grasp", cat, aff, s) for s in range(grasp_seeds)]
+        for aff in vocab.category_affordances(cat):
+            eps += [Episode("touch", cat, aff, s) for s in range(touch_seeds)]
+    return eps
+
+
+def _table(records: list[dict], task: str, bar: float, by_affordance: bool) -> tuple[str, bool]:
+    groups: dict[tuple, list[dict]] = defaultdict(list)
+    for r in records:
+        if r["task"] == task:
+            key = (r["category"], r["affordance"]) if by_affordance else (r["category"],)
+            groups[key].append(r)
+    head = (
+        "| category | affordance | episodes | success | 95% CI | planned | physical only |"
+        if by_affordance
+        else "| category | episodes | success | 95% CI | planned | lifted and held |"
+    )
+    lines = [head, "|" + "---|" * (7 if by_affordance else 6)]
+    all_ok = True
+    for key in sorted(groups):
+        rs = groups[key]
+        n, k = len(rs), sum(r["success"] for r in rs)
+        lo, hi = wilson_interval(k, n)
+        ok = k / n >= bar
+        all_ok &= ok
+        planned = sum(r["planned"] for r in rs) / n
+        phys = sum(r.get("lifted_and_held", r.get("hit", False)) for r in rs) / n
+        name = " | ".join(key)
+        if not by_affordance:
+            affs = ", ".join(sorted({r["affordance"] for r in rs}))
+            name = f"{key[0]} ({affs})"
+        mark = "" if ok else " **below bar**"
+        lines.append(
+            f"| {name} | {n} | {k / n:.0%}{mark} | {lo:.0%}-{hi:.0%} | {planned:.0%} | {phys:.0%} |"
+        )
+    return "\n".join(lines), all_ok
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--grasp-seeds", type=int, default=50)
+    p.add_argument("--touch-seeds", type=int, default=20)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--categories", default="", help="comma list (default: all)")
+    p.add_argument("--out", type=Path, default=Path("reports/oracle.json"))
+    a = p.parse_args()
+    cats = tuple(c for c in a.categories.split(",") if c) or vocab.CATEGORIES
+    eps = episodes(a.grasp_seeds, a.touch_seeds, cats)
+    ctx = multiprocessing.get_context("spawn")
+    with ctx.Pool(a.workers) as pool:
+        records = list(
+            tqdm(pool.imap(run_episode, eps, chunksize=4), total=len(eps), desc="oracle episodes")
+        )
+    write_json(a.out, records)
+    g_md, g_ok = _table(records, "grasp", GRASP_BAR, by_affordance=False)
+    t_md, t_ok = _table(records, "touch", TOUCH_BAR, by_affordance=True)
+    body = (
+        f"Grasp: {a.grasp_seeds} seeds per (category, affordance); bar {GRASP_BAR:.0%} per category "
+        f"({'met' if g_ok else 'NOT met everywhere'}).\n\n{g_md}\n\n"
+        f"Touch: {a.touch_seeds} seeds per (category, affordance); bar {TOUCH_BAR:.0%} per pair "
+        f"({'met' if t_ok else 'NOT met everywhere'}).\n\n{t_md}\n\n"
+        f"Per-episode records: `{a.out}`."
+    )
+    print(body)
+    cmd = f"python -m benchmarks.oracle --grasp-seeds {a.grasp_seeds} --touch-seeds {a.touch_seeds} --workers {a.workers}"
+    if a.categories:
+        cmd += f" --categories {a.categories}"
+    update_section(
+        "oracle", "Oracle validation: ground-truth regions, partial views, physics", cmd, body
+    )
+    print(json.dumps({"grasp_bar_met": g_ok, "touch_bar_met": t_ok}))
+
+
+if __name__ == "__main__":
+    main()
