@@ -43,14 +43,10 @@ class Shape:
 
     def transformed(self, matrix: np.ndarray) -> Shape:
         """A copy moved by the 4x4 homogeneous ``matrix``."""
-        mesh = self.mesh.copy()
-        mesh.apply_transform(matrix)
-        pieces = []
-        for p in self.pieces:
-            q = p.copy()
-            q.apply_transform(matrix)
-            pieces.append(q)
-        return Shape(mesh, tuple(pieces))
+        m = np.asarray(matrix, dtype=float)
+        mirror = np.linalg.det(m[:3, :3]) < 0
+        mesh = _moved(self.mesh, m, mirror)
+        return Shape(mesh, tuple(_moved(p, m, mirror) for p in self.pieces))
 
     def translated(self, offset: ArrayLike) -> Shape:
         """A copy shifted by ``offset`` (3,)."""
@@ -71,6 +67,13 @@ class Shape:
     def bounds(self) -> np.ndarray:
         """(2, 3) axis-aligned bounds of the visual mesh."""
         return self.mesh.bounds
+
+
+def _moved(mesh: trimesh.Trimesh, m: np.ndarray, mirror: bool) -> trimesh.Trimesh:
+    # A fresh Trimesh from moved vertices: trimesh's copy + apply_transform
+    # re-validates and caches far more than a rigid move needs (~10x slower).
+    faces = mesh.faces[:, ::-1] if mirror else mesh.faces
+    return trimesh.Trimesh(mesh.vertices @ m[:3, :3].T + m[:3, 3], faces.copy(), process=False)
 
 
 def union(shapes: Iterable[Shape]) -> Shape:

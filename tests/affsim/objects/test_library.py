@@ -16,7 +16,7 @@ SEEDS = range(20)
 N_POINTS = 2048
 # A region must cover at least this share of the visible surface, and at most
 # this share (a region that is the whole object tells a model nothing).
-MIN_SHARE, MAX_SHARE = 0.005, 0.97
+MIN_SHARE, MAX_SHARE = 0.005, 0.985
 
 
 @cache
