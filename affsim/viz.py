@@ -60,7 +60,7 @@ def point_colors(
             else sample.labels[:, col].astype(float)
         )
         fg, bg = np.array(to_rgba(REGION_COLOR)), np.array(to_rgba(BACKGROUND_COLOR))
-        colors = w[:, None] * fg + (1 - w[:, None]) * bg
+        colors = np.clip(w[:, None] * fg + (1 - w[:, None]) * bg, 0.0, 1.0)  # float32 blend can overshoot 1
         return colors, [(a, REGION_COLOR), ("other", BACKGROUND_COLOR)]
     cmap = colormaps["tab10"] if len(obj.parts) <= 10 else colormaps["tab20"]
     colors = np.array([cmap(i % cmap.N) for i in sample.part_ids])

@@ -439,8 +439,8 @@ def tube(
         j = (i + 1) % k
         a, bb = idx[i], idx[j]
         a2, b2 = np.roll(a, -1), np.roll(bb, -1)
-        faces.append(np.stack([a, bb, b2], -1))
-        faces.append(np.stack([a, b2, a2], -1))
+        faces.append(np.stack([a, b2, bb], -1))
+        faces.append(np.stack([a, a2, b2], -1))
     verts = rings.reshape(-1, 3)
     if not closed:
         c0, c1 = len(verts), len(verts) + 1
@@ -448,8 +448,9 @@ def tube(
         first, last = idx[0], idx[-1]
         faces.append(np.stack([np.full(sections, c0), np.roll(first, -1), first], -1))
         faces.append(np.stack([np.full(sections, c1), last, np.roll(last, -1)], -1))
+    # Wound outward by construction (checked in the tests): no fix_normals,
+    # which costs ~20 ms per tube.
     mesh = trimesh.Trimesh(verts, np.concatenate(faces), process=True)
-    trimesh.repair.fix_normals(mesh)
     pieces = tuple(convex_mesh(np.concatenate([rings[i], rings[(i + 1) % k]])) for i in rows)
     return Shape(mesh, pieces)
 

@@ -65,10 +65,12 @@ def test_shell_pieces_stay_out_of_the_cavity() -> None:
 def test_tube_is_closed_and_covered() -> None:
     path = g.arc([0, 0, 0], 0.03, 0, np.pi, count=20)
     t = g.tube(path, 0.005)
-    assert t.mesh.is_watertight and t.mesh.volume > 0
+    assert t.mesh.is_watertight and t.mesh.is_winding_consistent and t.mesh.volume > 0
+    bent = g.tube([[0, 0, 0], [0, 0, 0.1], [0.05, 0, 0.15]], 0.005)
+    assert bent.mesh.is_winding_consistent and bent.mesh.volume > 0, "outward normals"
     assert len(t.pieces) == 19 and all(_convex_ok(p) for p in t.pieces)
     ring = g.tube(g.arc([0, 0, 0], 0.03, 0, 2 * np.pi, count=24)[:-1], 0.004, closed=True)
-    assert ring.mesh.is_watertight
+    assert ring.mesh.is_watertight and ring.mesh.volume > 0
 
 
 def test_bad_inputs_raise() -> None:
