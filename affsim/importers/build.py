@@ -1,0 +1,122 @@
+"""The shared back end of every importer: labelled faces -> LabeledObject.
+
+Each importer reads its own format into a mesh plus a :class:`FaceLabels`
+(the part of every face as loaded); :func:`build_object` then repairs the mesh
+keeping the labels aligned, moves it into the object frame and cuts each part
+into convex collision pieces.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from affsim import vocab
+from affsim.importers.coacd_cache import DEFAULT_COACD, CoacdConfig, convex_pieces
+from affsim.importers.placement import DEFAULT_MATERIAL, Placement, check_units, place
+from affsim.importers.repair import RepairedMesh, repair_mesh
+from affsim.importers.sidecar import FaceLabels
+from affsim.objects.labeled import LabeledObject, ParamValue, Part
+
+COLLISIONS = ("coacd", "hull")
+
+
+def check_collision(collision: str) -> None:
+    """Validate the ``collision`` argument of an importer."""
+    if collision not in COLLISIONS:
+        raise ValueError(
+            f"collision must be 'coacd' (CoACD pieces, cached) or 'hull' (one hull per connected "
+            f"component, no CoACD), got {collision!r}"
+        )
+
+
+def check_args(category: str, units: str, up: str, scale: float, collision: str) -> str:
+    """Validate an importer's common arguments before any file is read.
+
+    Returns:
+        The canonical category name.
+    """
+    cat = vocab.canonical_category(category)
+    check_units(units, up, scale)
+    check_collision(collision)
+    return cat
+
+
+def build_object(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    labels: FaceLabels,
+    *,
+    category: str,
+    units: str = "auto",
+    scale: float = 1.0,
+    up: str = "z",
+    coacd: CoacdConfig = DEFAULT_COACD,
+    cache_dir: str | Path | None = None,
+    collision: str = "coacd",
+    material: str | None = None,
+    params: Mapping[str, ParamValue] | None = None,
+) -> LabeledObject:
+    """Repair, place and split a labelled mesh into a LabeledObject.
+
+    Args:
+        vertices: (v, 3) float, file units.
+        faces: (f, 3) int triangles, in the order ``labels`` refers to.
+        labels: the part of each of the ``f`` faces.
+        category: the object's category (any case).
+        units: "m", "cm", "mm", "auto" or "fit"; see :mod:`affsim.importers.placement`.
+        scale: extra factor after the unit conversion.
+        up: "z" or "y", the mesh's up axis.
+        coacd: convex decomposition settings.
+        cache_dir: CoACD cache folder (default ``$AFFSIM_CACHE_DIR`` or ~/.cache).
+        collision: "coacd" or "hull" (see :func:`check_collision`).
+        material: material of parts the labels give none; default per category.
+        params: extra entries for ``LabeledObject.params`` (source path, ...).
+
+    Returns:
+        The object; parts left with no faces after repair are dropped with a warning.
+    """
+    cat = check_args(category, units, up, scale, collision)
+    if len(labels.face_part) != len(faces):
+        raise ValueError(f"{len(labels.face_part)} face labels for a mesh of {len(faces)} faces")
+    fixed: RepairedMesh = repair_mesh(vertices, faces)
+    verts, where = place(fixed.vertices, category=cat, units=units, scale=scale, up=up)
+    face_part = labels.face_part[fixed.face_index]
+    default = material or DEFAULT_MATERIAL[cat]
+    parts, empty = [], []
+    for i, name in enumerate(labels.names):
+        sel = fixed.faces[face_part == i]
+        if len(sel) == 0:
+            if (labels.face_part == i).any():
+                empty.append(name)
+            continue
+        mesh = trimesh.Trimesh(verts, sel, process=False, validate=False)
+        mesh.remove_unreferenced_vertices()
+        pieces = convex_pieces(mesh, coacd, cache_dir, use_coacd=collision == "coacd")
+        parts.append(
+            Part(name, mesh, labels.affordances[i], pieces, labels.materials[i] or default)
+        )
+    if empty:
+        warnings.warn(
+            f"parts {empty} lost every face in mesh repair (degenerate or duplicate faces) and are left out",
+            stacklevel=3,
+        )
+    info: dict[str, ParamValue] = dict(params or {})
+    info.update(placement_params(where, fixed))
+    return LabeledObject(cat, 0, tuple(parts), info)
+
+
+def placement_params(where: Placement, fixed: RepairedMesh) -> dict[str, ParamValue]:
+    """The import's unit, scale and repair counts, for ``LabeledObject.params``."""
+    return {
+        "units": where.units,
+        "scale_to_m": where.scale,
+        "merged_vertices": fixed.merged_vertices,
+        "dropped_degenerate_faces": fixed.dropped_degenerate,
+        "dropped_duplicate_faces": fixed.dropped_duplicate,
+        "flipped_faces": fixed.flipped,
+    }
