@@ -1,0 +1,477 @@
+"""Region grasp and touch planners on an observed point cloud (pure numpy).
+
+Both planners read only what a policy can see: an observed cloud (partial,
+noisy, world frame, the table top is the plane ``z = table_z``) and per-point
+region scores in [0, 1] from ground truth or a model.  The oracle and every
+model share them, so differences in task success come from the segmentation
+alone.  Given the same ``rng`` state they return the same plan.
+
+Grasps close on antipodal pairs of observed points.  Where a one-sided view
+shows no partner behind a region point, a *virtual* partner is guessed from
+the visible silhouette of a round part (a handle, a neck); those rank below
+observed pairs and carry the index -1.  A grasp's region score is that of
+what its fingers will touch first when closing (a bottle's lip above the
+neck it aims at, a mug's rim above its wall), not just of the two seeds:
+success needs every finger contact inside the region.  Collisions are
+checked against observed points only; unseen geometry can still be hit.
+
+The touch planner lives in :mod:`affsim.sim.touch` and is re-exported here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from affsim.sim.grasp_pose import GraspPose, GripperSpec
+from affsim.sim.normals import (
+    check_cloud,
+    check_positive,
+    check_scores,
+    prepare_cloud,
+    round_part_radius,
+    select_region,
+)
+from affsim.sim.touch import TouchCandidate, TouchPlannerConfig, plan_touch
+
+__all__ = [
+    "GRASP_TERMS",
+    "GraspCandidate",
+    "GraspPlannerConfig",
+    "TouchCandidate",
+    "TouchPlannerConfig",
+    "grasp_region_hit",
+    "plan_grasps",
+    "plan_touch",
+]
+
+GRASP_TERMS = ("region", "antipodal", "above", "centroid", "clearance")
+
+
+@dataclass(frozen=True)
+class GraspPlannerConfig:
+    """Parameters of :func:`plan_grasps` (lengths in metres)."""
+
+    threshold: float = 0.5  # a point is in the region when its score is >= this
+    min_region_points: int = 5  # fewer region points than this: fall back to the top scores
+    fallback_fraction: float = 0.05  # share of the cloud taken as the fallback region
+    n_samples: int = 400  # region points tried as the first contact
+    friction_deg: float = 25.0  # friction-cone half angle both contacts must satisfy
+    line_radius: float = 0.003  # second contact lies this close to the line along -normal
+    virtual_pairs: bool = True  # guess the hidden far contact where no partner is observed
+    virtual_gap: float = 0.006  # a larger jump in depth ends the visible part
+    virtual_roundness: float = 0.25  # max interquartile spread / median of the fitted radii
+    virtual_inflation: float = 1.2  # the guessed thickness is scaled by this for safety
+    min_pair_distance: float = 0.005  # thinner pairs are noise or one surface
+    max_pair_margin: float = 0.01  # pair distance <= max_opening - this
+    opening_margin: float = 0.015  # opening = pair distance + this (clamped to max_opening)
+    max_checks: int = 2048  # poses collision-checked at most (best first), bounds the run time
+    n_approaches: int = 8  # evenly spaced approach directions per pair, besides the special ones
+    # TCP shifts along the approach; -0.01 puts the contacts 1 mm from the fingertips,
+    # which flat objects lying on the table (scissors, a knife) need.
+    depth_offsets: tuple[float, ...] = (0.0, -0.006, -0.01)
+    approach_distance: float = 0.10  # palm box swept back this far: the path from the pre-grasp
+    collision_margin: float = 0.001  # boxes are inflated by this against sensor noise
+    table_clearance: float = 0.003  # every hand corner stays this far above the table
+    clearance_scale: float = 0.01  # clearance at which the clearance term saturates
+    normal_k: int = 16  # neighbours for normal estimation when normals are not given
+    k: int = 10  # candidates returned at most
+    pool: int = 128  # collision-free poses (best first) ranked again on what the pads touch
+    contact_depth: float = 0.003  # points this close to the outermost under a finger touch it
+    nms_distance: float = 0.01  # returned candidates differ by this TCP distance ...
+    nms_angle_deg: float = 20.0  # ... or this approach angle
+    # Ranking weights; each term is in [0, 1] and quality is their weighted mean.
+    w_region: float = 2.0  # score of what the fingers touch first (the worse finger)
+    w_antipodal: float = 1.0  # 1: normals along the closing axis, 0: at the cone's edge
+    w_above: float = 0.5  # 1: straight down, 0.5: horizontal, 0: from below
+    w_centroid: float = 0.5  # TCP near the region's centroid
+    w_clearance: float = 0.5  # free space around the hand, saturating at clearance_scale
+
+    @property
+    def weights(self) -> dict[str, float]:
+        """The ranking weights by term name (see ``GRASP_TERMS``)."""
+        return {t: getattr(self, f"w_{t}") for t in GRASP_TERMS}
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.threshold <= 1.0:
+            raise ValueError(f"threshold must be in (0, 1], got {self.threshold!r}")
+        if not 0.0 < self.fallback_fraction <= 1.0:
+            raise ValueError(f"fallback_fraction must be in (0, 1], got {self.fallback_fraction!r}")
+        if not 0.0 < self.friction_deg < 90.0:
+            raise ValueError(f"friction_deg must be in (0, 90), got {self.friction_deg!r}")
+        check_positive(self, "min_region_points", "n_samples", "line_radius", "min_pair_distance")
+        check_positive(self, "max_checks", "n_approaches", "clearance_scale", "normal_k", "k")
+        check_positive(self, "pool", "contact_depth")
+        if self.max_pair_margin < 0 or self.opening_margin < 0 or self.approach_distance < 0:
+            raise ValueError(
+                f"margins must be >= 0, got max_pair_margin={self.max_pair_margin!r}, opening_margin={self.opening_margin!r}, approach_distance={self.approach_distance!r}"
+            )
+        if not self.depth_offsets:
+            raise ValueError(f"depth_offsets must not be empty, got {self.depth_offsets!r}")
+        if min(self.weights.values()) < 0 or sum(self.weights.values()) <= 0:
+            raise ValueError(f"ranking weights must be >= 0 and not all 0, got {self.weights!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class GraspCandidate:
+    """One planned grasp.
+
+    Attributes:
+        pose: hand pose and opening, world frame.
+        quality: weighted mean of the ranking terms, in [0, 1].
+        contact_indices: indices into the cloud of the two contacts; the
+            second is -1 for a virtual contact (guessed behind a one-sided view).
+        contact_points: (2, 3) the contact positions.
+        terms: each ranking term in [0, 1] (see ``GRASP_TERMS``).
+        region_fallback: True when the thresholded region had fewer than
+            ``min_region_points`` points and the top-scoring points stood in.
+    """
+
+    pose: GraspPose
+    quality: float
+    contact_indices: tuple[int, int]
+    contact_points: np.ndarray
+    terms: dict[str, float]
+    region_fallback: bool = False
+
+    @property
+    def virtual(self) -> bool:
+        """True when the second contact was guessed, not observed."""
+        return self.contact_indices[1] < 0
+
+
+def _antipodal_pairs(p, n, seeds, in_region, cfg, max_distance, chunk=64):
+    """Second contacts for each seed: observed ones along -normal, else a virtual one.
+
+    An observed partner lies within ``line_radius`` of the line along the
+    seed's -normal; region partners come first, and of those both the first
+    surface behind the seed (a wall) and the last (the whole part: a ring, a
+    handle with a hole).  A seed with no observed partner gets a virtual one
+    when ``cfg.virtual_pairs``: a circle fitted to the visible region surface
+    curving away behind it (:func:`affsim.sim.normals.round_part_radius`)
+    puts the far contact at the circle's far side.
+
+    Returns:
+        seed indices (M,), partner indices (M,) (-1: virtual), partner
+        positions (M, 3), unit closing axes (M, 3) from the seed toward the
+        partner, and (M,) cosine of the larger friction angle (1 for a
+        virtual partner, whose normal is unknown).
+    """
+    cos_f = np.cos(np.deg2rad(cfg.friction_deg))
+    out_i, out_j, out_q = [], [], []
+    for start in range(0, len(seeds), chunk):
+        si = seeds[start : start + chunk]
+        d = p[None] - p[si][:, None]  # (S, N, 3)
+        depth = -np.einsum("snj,sj->sn", d, n[si])
+        dist = np.sqrt((d**2).sum(axis=2))
+        lateral2 = np.maximum(dist**2 - depth**2, 0.0)
+        # The pads close along the chord: both normals must lie in its friction
+        # cones.  (Closing along the normals' bisector instead loses more pairs
+        # to noisy estimated normals than it gains on thin walls.)
+        chord = d / np.maximum(dist, 1e-12)[..., None]
+        ok = (depth >= cfg.min_pair_distance) & (depth <= max_distance)
+        ok &= (lateral2 <= cfg.line_radius**2) & (depth >= cos_f * dist)
+        ok &= np.einsum("snj,nj->sn", chord, n) >= cos_f
+        bonus = np.where(in_region, 0.0, 10.0)[None]
+        near = np.argmin(np.where(ok, depth + bonus, np.inf), axis=1)
+        far = np.argmin(np.where(ok, bonus - depth, np.inf), axis=1)
+        rows_all = np.arange(len(si))
+        found = ok[rows_all, near]
+        distinct = found & (depth[rows_all, far] > depth[rows_all, near] + cfg.min_pair_distance)
+        for sel, partner in ((found, near), (distinct, far)):
+            rows = np.flatnonzero(sel)
+            out_i.append(si[rows])
+            out_j.append(partner[rows])
+            out_q.append(p[partner[rows]])
+        if not cfg.virtual_pairs:
+            continue
+        for r in np.flatnonzero(~found):
+            radius = round_part_radius(
+                d[r][in_region],
+                n[si[r]],
+                cfg.line_radius,
+                cfg.virtual_gap,
+                max_distance / 2,
+                cfg.virtual_roundness,
+            )
+            # Err wide: too narrow an opening drives the far finger into the unseen side.
+            thickness = 2.0 * radius * cfg.virtual_inflation
+            if cfg.min_pair_distance <= thickness <= max_distance:
+                out_i.append(si[r : r + 1])
+                out_j.append(np.array([-1]))
+                out_q.append((p[si[r]] - thickness * n[si[r]])[None])
+    pi, qi, pos_q = np.concatenate(out_i), np.concatenate(out_j), np.concatenate(out_q)
+    pos_q = pos_q.reshape(-1, 3)
+    axis = pos_q - p[pi]
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    cos_q = np.where(qi >= 0, np.einsum("mj,mj->m", axis, n[qi]), 1.0)
+    return pi, qi, pos_q, axis, np.minimum(-np.einsum("mj,mj->m", axis, n[pi]), cos_q)
+
+
+def _approaches(axis, centre, cloud_centre, vps, n_even, rng):
+    """Approach directions perpendicular to each closing axis.
+
+    Evenly spaced ones at a random phase, plus the ones closest to straight
+    down, to the view direction(s) and to "from outside toward the cloud's
+    centre", where those are not parallel to the axis.
+
+    Args:
+        axis: (M, 3) unit closing axes.
+        centre: (M, 3) contact midpoints.
+
+    Returns:
+        (M, A, 3) unit approaches and (M, A) bool, False where undefined.
+    """
+    ref = np.where(np.abs(axis[:, 2:]) < 0.9, [[0.0, 0.0, 1.0]], [[1.0, 0.0, 0.0]])
+    u = np.cross(axis, ref)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    v = np.cross(axis, u)
+    ang = rng.uniform(0.0, 2 * np.pi / n_even, size=(len(axis), 1))
+    ang = ang + 2 * np.pi * np.arange(n_even) / n_even
+    even = np.cos(ang)[..., None] * u[:, None] + np.sin(ang)[..., None] * v[:, None]
+    wanted = [np.broadcast_to([0.0, 0.0, -1.0], centre.shape), cloud_centre - centre]
+    wanted += [] if vps is None else [centre - vp for vp in vps]
+    w = np.stack(wanted, axis=1)  # (M, W, 3)
+    w = w - np.einsum("mwj,mj->mw", w, axis)[..., None] * axis[:, None]
+    length = np.linalg.norm(w, axis=2, keepdims=True)
+    w = w / np.maximum(length, 1e-12)
+    dirs = np.concatenate([even, w], axis=1)
+    ok = np.concatenate([np.ones(even.shape[:2], bool), length[..., 0] > 1e-6], axis=1)
+    return dirs, ok
+
+
+def _hand_boxes(spec: GripperSpec, width: np.ndarray, sweep: float, m: float) -> np.ndarray:
+    """(K, 3, 2, 3) low/high corners of the finger boxes and the palm box, hand frame.
+
+    The palm box is swept back by ``sweep`` and all boxes grow by ``m``.
+    """
+    half = width / 2
+    k = len(width)
+    lo, hi = np.empty((k, 3, 3)), np.empty((k, 3, 3))
+    fx, z0, z1 = spec.finger_width / 2 + m, spec.palm_face_z - m, spec.fingertip_z + m
+    for b, sign in ((0, 1.0), (1, -1.0)):
+        y_in, y_out = sign * (half - m), sign * (half + spec.finger_thickness + m)
+        lo[:, b] = np.stack([np.full(k, -fx), np.minimum(y_in, y_out), np.full(k, z0)], 1)
+        hi[:, b] = np.stack([np.full(k, fx), np.maximum(y_in, y_out), np.full(k, z1)], 1)
+    px, py, pz = spec.palm_size
+    lo[:, 2] = [-px / 2 - m, -py / 2 - m, spec.palm_face_z - pz - sweep - m]
+    hi[:, 2] = [px / 2 + m, py / 2 + m, spec.palm_face_z + m]
+    return np.stack([lo, hi], axis=2)
+
+
+def _hand_frame(p, tcp, rot):
+    """(K, N, 3) float32 cloud points in each hand frame."""
+    rot32 = rot.astype(np.float32)
+    shift = np.matmul(tcp.astype(np.float32)[:, None], rot32)  # (K, 1, 3)
+    return np.matmul(p.astype(np.float32)[None], rot32) - shift
+
+
+def _collide(p, tcp, rot, boxes, chunk=64):
+    """(K,) whether any observed point lies inside one of the hand's boxes."""
+    hit = np.zeros(len(tcp), dtype=bool)
+    b32 = boxes.astype(np.float32)[..., None]  # (K, 3, 2, 3, 1)
+    for s in range(0, len(tcp), chunk):
+        loc = _hand_frame(p, tcp[s : s + chunk], rot[s : s + chunk])
+        ax, ay, z = np.abs(loc[..., 0]), np.abs(loc[..., 1]), loc[..., 2]
+        f, pm = b32[s : s + chunk, 0], b32[s : s + chunk, 2]  # the fingers mirror in y
+        finger = (ax <= f[:, 1, 0]) & (ay >= f[:, 0, 1]) & (ay <= f[:, 1, 1])
+        finger &= (z >= f[:, 0, 2]) & (z <= f[:, 1, 2])
+        palm = (ax <= pm[:, 1, 0]) & (ay <= pm[:, 1, 1]) & (z >= pm[:, 0, 2]) & (z <= pm[:, 1, 2])
+        hit[s : s + chunk] = (finger | palm).any(axis=1)
+    return hit
+
+
+def _clearance(p, tcp, rot, boxes, width, spec):
+    """(K,) distance from the hand's boxes to the nearest point not between the pads."""
+    loc = _hand_frame(p, tcp, rot)[:, :, None]  # (K, N, 1, 3)
+    gap = np.maximum(np.maximum(boxes[:, None, :, 0] - loc, loc - boxes[:, None, :, 1]), 0.0)
+    dist = np.sqrt((gap**2).sum(axis=3)).min(axis=2)  # (K, N)
+    # Points between the pads are the grasped object, not an obstacle.
+    between = (np.abs(loc[..., 0, 0]) <= spec.finger_width / 2) & (
+        np.abs(loc[..., 0, 1]) < width[:, None] / 2
+    )
+    between &= (loc[..., 0, 2] >= spec.palm_face_z) & (loc[..., 0, 2] <= spec.fingertip_z)
+    return np.where(between, np.inf, dist).min(axis=1)
+
+
+def _pad_scores(p, s, tcp, rot, width, spec, delta):
+    """(K, 2) mean score of what each finger will touch first; NaN where it touches nothing seen.
+
+    Closing, a finger meets the points between the fingers that lie farthest
+    out on its side, over its whole length (a bottle's lip above its neck, a
+    mug's rim above its wall); those within ``delta`` of the farthest are its
+    contacts.
+    """
+    loc = _hand_frame(p, tcp, rot)
+    x, y, z = loc[..., 0], loc[..., 1], loc[..., 2]
+    inside = (np.abs(x) <= spec.finger_width / 2) & (np.abs(y) < width[:, None] / 2)
+    inside &= (z >= spec.palm_face_z) & (z <= spec.fingertip_z)
+    out = np.full((len(tcp), 2), np.nan)
+    for side, sign in enumerate((1.0, -1.0)):
+        reach = np.where(inside & (sign * y > 0), sign * y, -np.inf)
+        first = reach >= reach.max(axis=1, keepdims=True) - delta
+        first &= np.isfinite(reach)
+        count = first.sum(axis=1)
+        total = (first * s[None]).sum(axis=1)
+        out[:, side] = np.where(count > 0, total / np.maximum(count, 1), np.nan)
+    return out
+
+
+def _box_corners(boxes: np.ndarray) -> np.ndarray:
+    """(K, 24, 3) the 8 corners of each of the 3 boxes."""
+    sel = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+    c = boxes[:, :, sel, [0, 1, 2]]  # (K, 3, 8, 3): corner c picks lo/hi per axis
+    return c.reshape(len(boxes), 24, 3)
+
+
+def plan_grasps(
+    points: np.ndarray,
+    scores: np.ndarray,
+    *,
+    spec: GripperSpec = GripperSpec(),
+    table_z: float = 0.0,
+    rng: np.random.Generator,
+    config: GraspPlannerConfig = GraspPlannerConfig(),
+    normals: np.ndarray | None = None,
+    viewpoints: np.ndarray | None = None,
+) -> list[GraspCandidate]:
+    """Antipodal parallel-jaw grasps on the scored region of an observed cloud.
+
+    Args:
+        points: (N, 3) observed points, world frame.
+        scores: (N,) region scores in [0, 1].
+        spec: gripper geometry.
+        table_z: height of the table top; no hand corner may go below
+            ``table_z + config.table_clearance``.
+        rng: source of the sampled contacts and approach phases.
+        config: planner parameters.
+        normals: (N, 3) outward normals, or ``None`` to estimate them.
+        viewpoints: (3,) or (V, 3) camera positions (orient normals, add the
+            view direction to the approaches), or ``None``.
+
+    Returns:
+        At most ``config.k`` collision-free candidates, best first; empty when
+        no antipodal pair fits the gripper.
+    """
+    p, s, n, vps = prepare_cloud(points, scores, rng, normals, viewpoints, config.normal_k)
+    region, fallback = select_region(
+        s, config.threshold, config.min_region_points, config.fallback_fraction
+    )
+    in_region = np.zeros(len(p), dtype=bool)
+    in_region[region] = True
+    seeds = np.sort(rng.choice(region, size=min(config.n_samples, len(region)), replace=False))
+    max_distance = spec.max_opening - config.max_pair_margin
+    pi, qi, pos_q, axis, cosines = _antipodal_pairs(p, n, seeds, in_region, config, max_distance)
+    if len(pi) == 0:
+        return []
+
+    virtual = qi < 0
+    angle = np.arccos(np.clip(cosines, -1.0, 1.0))
+    antipodal = np.clip(1.0 - angle / np.deg2rad(config.friction_deg), 0.0, 1.0)
+    # A guessed contact's friction cone is unknown: rank it as the cone's edge.
+    antipodal[virtual] = 0.0
+    region_term = 0.5 * (s[pi] + np.where(virtual, s[pi], s[qi]))
+    w_reg = s[region][:, None] if s[region].sum() > 0 else np.ones((len(region), 1))
+    centroid = (p[region] * w_reg).sum(axis=0) / w_reg.sum()
+    spread = max(float(np.sqrt(((p[region] - centroid) ** 2).sum(axis=1).mean())), 0.01)
+    mid = 0.5 * (p[pi] + pos_q)
+    dist = np.linalg.norm(pos_q - p[pi], axis=1)  # the pads close along this chord
+    dirs, ok = _approaches(axis, mid, p.mean(axis=0), vps, config.n_approaches, rng)
+    pair_a, slot = np.nonzero(ok)
+    approach = dirs[pair_a, slot]
+    y = axis[pair_a] - np.einsum("kj,kj->k", axis[pair_a], approach)[:, None] * approach
+    y /= np.linalg.norm(y, axis=1, keepdims=True)
+    rot_a = np.stack([np.cross(y, approach), y, approach], axis=2)  # columns: hand x, y, z
+    offsets = np.asarray(config.depth_offsets, dtype=float)
+    pair = np.repeat(pair_a, len(offsets))
+    rot = np.repeat(rot_a, len(offsets), axis=0)
+    tcp = mid[pair] + np.tile(offsets, len(pair_a))[:, None] * rot[:, :, 2]
+    width = np.minimum(dist[pair] + config.opening_margin, spec.max_opening)
+
+    # The table check uses the true hand (no noise margin): its clearance is its own margin.
+    true_boxes = _hand_boxes(spec, width, config.approach_distance, 0.0)
+    corners_z = tcp[:, None, 2] + np.einsum("kj,kcj->kc", rot[:, 2], _box_corners(true_boxes))
+    above = corners_z.min(axis=1) >= table_z + config.table_clearance
+    tcp, rot, width, pair = tcp[above], rot[above], width[above], pair[above]
+    boxes = _hand_boxes(spec, width, config.approach_distance, config.collision_margin)
+    if len(tcp) == 0:
+        return []
+    terms = {
+        "region": region_term[pair],
+        "antipodal": antipodal[pair],
+        "above": 0.5 * (1.0 - rot[:, 2, 2]),
+        "centroid": np.exp(-np.linalg.norm(tcp - centroid, axis=1) / spread),
+    }
+    weights = config.weights
+    total = sum(weights.values())
+    partial = sum(weights[t] * terms[t] for t in GRASP_TERMS[:-1]) / total
+    # Collision checks dominate the run time: check in rank order until the pool is full.
+    order = np.argsort(-partial, kind="stable")[: config.max_checks]
+    pool = np.zeros(0, dtype=np.int64)
+    for start in range(0, len(order), 64):
+        chunk = order[start : start + 64]
+        pool = np.concatenate([pool, chunk[~_collide(p, tcp[chunk], rot[chunk], boxes[chunk])]])
+        if len(pool) >= config.pool:
+            break
+    pool = pool[: config.pool]
+    if len(pool) == 0:
+        return []
+    tcp, rot, width, pair = tcp[pool], rot[pool], width[pool], pair[pool]
+    terms = {t: v[pool] for t, v in terms.items()}
+    # What the fingers will really touch decides "in the region": the worse side
+    # counts, and a side that touches nothing observed keeps its seed contact's score.
+    pads = _pad_scores(p, s, tcp, rot, width, spec, config.contact_depth)
+    terms["region"] = np.nanmin(np.where(np.isnan(pads), terms["region"][:, None], pads), axis=1)
+    clear = _clearance(p, tcp, rot, boxes[pool], width, spec)
+    terms["clearance"] = np.minimum(clear, config.clearance_scale) / config.clearance_scale
+    quality = sum(weights[t] * terms[t] for t in GRASP_TERMS) / total
+    cos_nms = np.cos(np.deg2rad(config.nms_angle_deg))
+    chosen: list[int] = []
+    for c in np.argsort(-quality, kind="stable"):
+        if all(
+            np.linalg.norm(tcp[c] - tcp[o]) > config.nms_distance
+            or rot[c, :, 2] @ rot[o, :, 2] < cos_nms
+            for o in chosen
+        ):
+            chosen.append(int(c))
+            if len(chosen) == config.k:
+                break
+    return [
+        GraspCandidate(
+            pose=GraspPose(tcp[c].copy(), rot[c].copy(), float(width[c])),
+            quality=float(quality[c]),
+            contact_indices=(int(pi[pair[c]]), int(qi[pair[c]])),
+            contact_points=np.stack([p[pi[pair[c]]], pos_q[pair[c]]]),
+            terms={t: float(terms[t][c]) for t in GRASP_TERMS},
+            region_fallback=fallback,
+        )
+        for c in chosen
+    ]
+
+
+def grasp_region_hit(
+    contact_points: np.ndarray,
+    points: np.ndarray,
+    scores: np.ndarray,
+    *,
+    threshold: float = 0.5,
+    max_distance: float = 0.01,
+) -> float:
+    """Share of contacts that land in a region, in [0, 1].
+
+    Each contact counts when its nearest cloud point lies within
+    ``max_distance`` and scores ``>= threshold`` (e.g. the ground-truth mask
+    on a dense sample of the object).
+
+    Args:
+        contact_points: (C, 3) contact positions (e.g. ``GraspCandidate.contact_points``).
+        points: (N, 3) reference cloud.
+        scores: (N,) region scores or a 0/1 mask.
+    """
+    c = check_cloud(contact_points)
+    p = check_cloud(points)
+    s = check_scores(scores, len(p))
+    d, i = cKDTree(p).query(c)
+    return float(np.mean((d <= max_distance) & (s[i] >= threshold)))
