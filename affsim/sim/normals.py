@@ -1,9 +1,10 @@
-"""Surface normals of observed point clouds, and the input handling planners share.
+"""Surface geometry of observed point clouds, and the input handling planners share.
 
 Pure numpy/scipy.  Normals come from PCA over each point's k nearest
 neighbours, refined by a local quadric fit; PCA gives an axis, not a
 direction, so the sign is chosen from the cameras that saw the point when
 their positions are known, else away from the cloud's centroid.
+:func:`round_part_radius` sizes a round part from its visible side alone.
 """
 
 from __future__ import annotations

@@ -29,6 +29,7 @@ class TouchPlannerConfig:
     border_scale: float = 0.02  # distance from the region border at which "inside" saturates
     los_margin: float = 0.002  # free space around the probe along its path
     end_margin: float = 0.008  # points this close to the target (along the path) are the target
+    contact_depth: float = 0.002  # points this close to the first contact are touched too
     table_clearance: float = 0.005  # the start stays this far above the table (plus the probe)
     flip_penalty: float = 0.1  # cost of coming from the side opposite the estimated normal
     normal_k: int = 16  # neighbours for normal estimation when normals are not given
@@ -39,7 +40,7 @@ class TouchPlannerConfig:
         if not 0.0 < self.fallback_fraction <= 1.0:
             raise ValueError(f"fallback_fraction must be in (0, 1], got {self.fallback_fraction!r}")
         check_positive(self, "min_region_points", "n_samples", "max_checks", "smooth_k")
-        check_positive(self, "border_scale", "end_margin", "normal_k")
+        check_positive(self, "border_scale", "end_margin", "contact_depth", "normal_k")
         if self.los_margin < 0 or self.table_clearance < 0 or self.flip_penalty < 0:
             raise ValueError(
                 f"margins must be >= 0, got los_margin={self.los_margin!r}, table_clearance={self.table_clearance!r}, flip_penalty={self.flip_penalty!r}"
@@ -87,9 +88,11 @@ def plan_touch(
     from the region's border, not lying on an edge of the visible surface and
     closeness to the region's centroid; the best whose stroke from
     ``point + standoff * normal`` starts above the table and passes no other
-    observed point closer than the probe radius plus ``los_margin`` (points
+    observed point closer than the probe radius plus ``los_margin`` plus 0.7
+    of the cloud's median point spacing (points
     within ``end_margin`` of the target along the stroke are its own surface)
-    wins.  Each point is also tried from the other side (at ``flip_penalty``)
+    and whose first contact (the points the probe tip meets first) lies all
+    in the region wins.  Each point is also tried from the other side (at ``flip_penalty``)
     because estimated normals can face inward.
 
     Args:
@@ -138,7 +141,10 @@ def plan_touch(
     cand_value = np.concatenate([value, value - config.flip_penalty])
     cand_sign = np.concatenate([np.ones(len(region)), -np.ones(len(region))])
     cand_idx = np.concatenate([region, region])
-    clear_r = spec.probe_radius + config.los_margin
+    # A sparse cloud leaves gaps between samples a stroke could pass the probe
+    # through; a surface can lie ~0.7 spacings from its nearest sample.
+    spacing = float(np.median(tree.query(p, k=2)[0][:, 1])) if len(p) > 1 else 0.0
+    clear_r = spec.probe_radius + config.los_margin + 0.7 * spacing
     for c in np.argsort(-cand_value, kind="stable")[: config.max_checks]:
         i, out = cand_idx[c], cand_sign[c] * n[cand_idx[c]]
         if p[i, 2] + standoff * out[2] < table_z + spec.probe_radius + config.table_clearance:
@@ -149,9 +155,14 @@ def plan_touch(
         near_axis = lateral2 <= clear_r**2
         if (near_axis & (t > config.end_margin) & (t <= standoff)).any():
             continue
-        # The probe meets the highest surface point near the target first.
+        # The probe meets the highest surface points near the target first; they
+        # must all be in the region (a handle's edge hides the panel behind it).
         tip = near_axis & (lateral2 <= spec.probe_radius**2) & (t > -config.end_margin)
-        j = int(np.flatnonzero(tip)[np.argmax(t[tip])]) if tip.any() else int(i)
+        tip[i] = True
+        first = tip & (t >= t[tip].max() - config.contact_depth)
+        if outside[first].any():
+            continue
+        j = int(np.flatnonzero(tip)[np.argmax(t[tip])])
         point = p[i] + max(float(t[j]), 0.0) * out
         return TouchCandidate(
             point=point,

@@ -12,7 +12,7 @@ import trimesh
 from affsim.objects import make_object
 from affsim.pointcloud import hidden_point_removal
 from affsim.sim.grasp_pose import GripperSpec
-from affsim.sim.normals import estimate_normals
+from affsim.sim.normals import estimate_normals, round_part_radius
 from affsim.sim.planner import (
     GraspPlannerConfig,
     TouchPlannerConfig,
@@ -246,6 +246,17 @@ def test_estimated_normals_face_out_of_a_sphere() -> None:
     nv = estimate_normals(pts[vis], viewpoint=view)
     assert np.median(np.einsum("ij,ij->i", nv, d[vis])) > 0.99
     assert (np.einsum("ij,ij->i", nv, d[vis]) > 0).mean() > 0.98
+
+
+def test_round_part_radius_from_one_side() -> None:
+    rng = np.random.default_rng(0)
+    ang = rng.uniform(-1.2, 1.2, 3000)  # the visible ~140 degrees of a rod along z
+    rod = np.stack([0.015 * np.cos(ang), 0.015 * np.sin(ang), rng.uniform(-0.05, 0.05, 3000)], 1)
+    seed = np.array([0.015, 0.0, 0.0])
+    r = round_part_radius(rod - seed, np.array([1.0, 0, 0]), 0.003, 0.006, 0.035, 0.25)
+    assert r == pytest.approx(0.015, rel=0.1)
+    face = np.c_[np.zeros(2000), rng.uniform(-0.03, 0.03, (2000, 2))]  # a flat face, head-on
+    assert round_part_radius(face, np.array([1.0, 0, 0]), 0.003, 0.006, 0.035, 0.25) == np.inf
 
 
 @pytest.mark.parametrize("plan", [plan_grasps, plan_touch])
