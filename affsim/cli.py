@@ -10,6 +10,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
+from importlib.metadata import entry_points
 from pathlib import Path
 
 from affsim import vocab
@@ -80,6 +81,10 @@ def _parser() -> argparse.ArgumentParser:
 
     d = sub.add_parser("demo", help="the main job on the embedded defaults")
     d.add_argument("--out", type=Path, default=Path("reports/demo"))
+    # Subcommands of other packages (envs: eval-policy), found by entry point so
+    # that affsim itself never imports them (tests/test_layering.py).
+    for ep in entry_points(group="affsim.commands"):
+        ep.load()(sub)
     return p
 
 
@@ -176,6 +181,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             from affsim.demo import DemoConfig, run
 
             run(DemoConfig(out=args.out))
+        elif getattr(args, "handler", None) is not None:  # an entry-point subcommand
+            print(args.handler(args))
     except (ValueError, KeyError, FileNotFoundError) as err:
         print(f"affsim {args.command}: error: {err}", file=sys.stderr)
         return 2

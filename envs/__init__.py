@@ -2,4 +2,18 @@
 
 Imports affsim and gymnasium, never torch; talks to a model only through the
 Predictor protocol.  (The environments arrive with the Gymnasium issue.)
+
+Importing this package registers ``affsim/Touch-v0`` and ``affsim/Grasp-v0``;
+``gym.make("envs:affsim/Grasp-v0")`` does the import itself.
 """
+
+import os
+
+# Headless rendering: MuJoCo reads this once, when it is first imported.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from envs.registration import ENV_IDS, make_vec, register_envs
+
+__all__ = ["ENV_IDS", "make_vec", "register_envs"]
+
+register_envs()

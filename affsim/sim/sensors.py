@@ -14,7 +14,6 @@ The renderer is created on first use and dropped when pickled, so a sensor
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
 import mujoco
@@ -95,7 +94,6 @@ class PointCloudSensor:
     """Renders fused, labelled point clouds of a scene's object."""
 
     def __init__(self, cfg: CameraConfig = CameraConfig()) -> None:
-        os.environ.setdefault("MUJOCO_GL", "egl")
         self.cfg = cfg
         self._renderer: mujoco.Renderer | None = None
         self._model: mujoco.MjModel | None = None

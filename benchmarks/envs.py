@@ -1,0 +1,121 @@
+"""Environment throughput: episodes per second, one process vs AsyncVectorEnv(2).
+
+Run: ``python -m benchmarks.envs [--episodes 40] [--workers 2]``.
+
+Episode ``i`` is ``reset(seed=i)`` and one step with a random action drawn
+from ``default_rng(i)``, in both modes, so both run exactly the same
+episodes and the figures are the environment's own cost:
+building or reusing the object's scene, settling it, rendering and fusing the
+point cloud, and the physics of the action.  Two settings per env:
+
+* ``fresh objects``: the defaults (every episode draws one of 1000 objects per
+  category, so nearly every reset builds and compiles a new scene);
+* ``cached objects``: Mugs only, ``objects_per_split=4`` (each of the 4 is
+  visited once before timing, so every scene comes from the per-env cache and
+  a reset only resets the state).
+
+The vector env is ``envs.make_vec`` (spawned workers) with explicit seeds per
+batch, so both modes run exactly the same episodes (seeds 0..n-1); its
+start-up is not timed.  Rendering does not scale across processes here: with
+MuJoCo on Mesa's software EGL, two processes rendering at once each get about
+half a core (a 3-camera observation takes ~55 ms alone, ~150 ms each with two
+at once), so the vector env gains on physics and scene building only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import envs
+from benchmarks.results import update_section
+
+ENV_IDS = ("affsim/Touch-v0", "affsim/Grasp-v0")
+SETTINGS: dict[str, dict[str, Any]] = {
+    "fresh objects": {},
+    "cached objects": {"categories": ["Mug"], "objects_per_split": 4},
+}
+
+
+def action(env_space: gym.spaces.Box, seed: int) -> np.ndarray:
+    """The random action of episode ``seed`` (the same in both modes)."""
+    rng = np.random.default_rng(seed)
+    return rng.uniform(-1.0, 1.0, size=env_space.shape).astype(np.float32)
+
+
+def single_process(env_id: str, episodes: int, kwargs: dict[str, Any]) -> float:
+    """Episodes per second of one env in this process (after one warm-up episode per object)."""
+    env = gym.make(env_id, **kwargs)
+    for k in range(kwargs.get("objects_per_split", 1)):
+        env.reset(seed=10_000 + k, options={"object_index": k})
+        env.step(action(env.action_space, 10_000 + k))
+    t = time.perf_counter()
+    for i in range(episodes):
+        env.reset(seed=i)
+        env.step(action(env.action_space, i))
+    dt = time.perf_counter() - t
+    env.close()
+    return episodes / dt
+
+
+def vectorised(env_id: str, episodes: int, workers: int, kwargs: dict[str, Any]) -> float:
+    """Episodes per second of AsyncVectorEnv(workers) on the same episodes (seeds 0..n-1)."""
+    # Explicit seeds per batch (autoreset off) so both modes run exactly the same episodes.
+    venv = envs.make_vec(
+        env_id,
+        workers,
+        "async",
+        vector_kwargs={"autoreset_mode": gym.vector.AutoresetMode.DISABLED},
+        **kwargs,
+    )
+    space = venv.single_action_space
+    for k in range(kwargs.get("objects_per_split", 1)):
+        seeds = [10_000 + k + 100 * w for w in range(workers)]
+        venv.reset(seed=seeds, options={"object_index": k})
+        venv.step(np.stack([action(space, s) for s in seeds]))
+    t = time.perf_counter()
+    for start in range(0, episodes, workers):
+        seeds = [start + w for w in range(workers)]
+        venv.reset(seed=seeds)
+        venv.step(np.stack([action(space, s) for s in seeds]))
+    dt = time.perf_counter() - t
+    venv.close()
+    return len(range(0, episodes, workers)) * workers / dt
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--episodes", type=int, default=40, help="timed episodes per measurement")
+    p.add_argument("--workers", type=int, default=2)
+    a = p.parse_args()
+    rows = []
+    for env_id in ENV_IDS:
+        for name, kwargs in SETTINGS.items():
+            one = single_process(env_id, a.episodes, kwargs)
+            vec = vectorised(env_id, a.episodes, a.workers, kwargs)
+            rows.append((env_id, name, one, vec, vec / one))
+            print(f"{env_id:18s} {name:15s} 1 proc {one:6.2f}/s  async({a.workers}) {vec:6.2f}/s")
+    lines = [
+        f"| env | objects | 1 process (episodes/s) | AsyncVectorEnv({a.workers}) (episodes/s) | ratio |",
+        "|---|---|---:|---:|---:|",
+    ]
+    lines += [f"| {e} | {n} | {o:.2f} | {v:.2f} | {r:.2f}x |" for e, n, o, v, r in rows]
+    body = (
+        f"One episode = reset(seed=i) + one step with a random action from default_rng(i), the same episodes in both modes; default kwargs (2048 points, "
+        f"3 cameras, all categories of the task); {a.episodes} timed episodes per cell after "
+        f"warm-up; 'cached objects' is Mugs with `objects_per_split=4`, all cached. "
+        "Two processes rendering at once each get about half a core on this machine's "
+        "software EGL, so the vector env speeds up physics and scene building, not "
+        "rendering (Touch-v0 is mostly rendering).\n\n" + "\n".join(lines)
+    )
+    print(body)
+    cmd = f"python -m benchmarks.envs --episodes {a.episodes} --workers {a.workers}"
+    update_section("envs", "Environments: episodes per second", cmd, body)
+
+
+if __name__ == "__main__":
+    main()

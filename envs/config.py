@@ -1,0 +1,193 @@
+"""Configuration of the affsim environments: the task pairs, object splits and kwargs.
+
+Every keyword argument of ``gym.make("affsim/...")`` is a field of
+:class:`EnvConfig`, and every field is JSON-serialisable (strings, numbers,
+booleans and lists of them), so an ``EnvSpec`` round-trips through
+``to_json``/``from_json``.
+
+Object splits: the procedural object of an episode is
+``make_object(category, seed)`` with ``seed = SPLIT_OFFSETS[split] + k`` and
+``k`` drawn uniformly from ``range(objects_per_split)``.  The offsets are a
+million apart, so train, val and test never share an object.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+from types import MappingProxyType
+from typing import Any
+
+from affsim import vocab
+from affsim.instructions import INSTRUCTION_SPLITS, STYLES
+from affsim.sim.scene import MAX_CAMERAS
+from affsim.sim.sensors import SAMPLERS, CameraConfig
+
+TASKS = ("touch", "grasp")
+SPLITS = ("train", "val", "test")
+SPLIT_OFFSETS = MappingProxyType({"train": 0, "val": 1_000_000, "test": 2_000_000})
+MAX_OBJECTS_PER_SPLIT = 1_000_000  # keeps the seed ranges of the splits disjoint
+
+# Touch: every (category, affordance) pair 3D AffordanceNet annotates.
+TOUCH_PAIRS: MappingProxyType[str, tuple[str, ...]] = vocab.CATEGORY_AFFORDANCES
+# Grasp: the liftable categories and their grasp-type affordances (the same
+# table as the oracle validation benchmark).
+GRASP_PAIRS: MappingProxyType[str, tuple[str, ...]] = MappingProxyType(
+    {
+        "Mug": ("grasp", "wrap_grasp"),
+        "Bottle": ("grasp", "wrap_grasp"),
+        "Knife": ("grasp",),
+        "Scissors": ("grasp",),
+        "Bowl": ("wrap_grasp",),
+        "Vase": ("wrap_grasp",),
+        "Bag": ("grasp", "lift"),
+        "Hat": ("grasp",),
+        "Earphone": ("grasp",),
+    }
+)
+TASK_PAIRS = MappingProxyType({"touch": TOUCH_PAIRS, "grasp": GRASP_PAIRS})
+
+
+def _names(value: Any, field: str) -> tuple[str, ...]:
+    if isinstance(value, str):
+        value = (value,)
+    try:
+        out = tuple(value)
+    except TypeError:
+        raise TypeError(f"{field} must be a list of names, got {value!r}") from None
+    if not all(isinstance(v, str) for v in out):
+        raise TypeError(f"{field} must be a list of names, got {value!r}")
+    return out
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Keyword arguments of affsim/Touch-v0 and affsim/Grasp-v0 (all JSON-serialisable)."""
+
+    task: str = "grasp"  # "touch" or "grasp"; set by the env class, not by users
+    categories: tuple[str, ...] = ()  # categories to sample; () = every one the task has
+    affordances: tuple[str, ...] = ()  # affordances to sample; () = every one the task has
+    split: str = "train"  # object split: "train", "val" or "test" (disjoint object seeds)
+    objects_per_split: int = 1000  # objects per category in the split: seeds offset + 0..n-1
+    instruction_split: str = "train"  # "train", "closed", "paraphrase" or "open"
+    style: str = "both"  # instruction style: "template", "reasoning" or "both"
+    n_points: int = 2048  # points per observation (fixed N)
+    n_cameras: int = 3  # sensor views fused per observation
+    camera_width: int = 320  # sensor image size, pixels (also the rgb/depth observation)
+    camera_height: int = 240
+    elevation: tuple[float, float] = (25.0, 70.0)  # sensor elevation range, degrees
+    depth_noise: float = 0.0  # std of Gaussian depth noise, m
+    dropout: float = 0.0  # fraction of object pixels dropped at random
+    sampler: str = "voxel"  # point resampling: "voxel", "fps" or "random"
+    placement_range: float = 0.05  # m: the object's origin is drawn in [-r, r]^2 on the table
+    observe_rgb: bool = False  # add "rgb" (H, W, 3) uint8 from the first sensor camera
+    observe_depth: bool = False  # add "depth" (H, W) float32 metres from the first sensor camera
+    observe_normals: bool = (
+        False  # add "normals" (N, 3) float32 (facing the camera that saw each point)
+    )
+    touch_standoff: float = 0.1  # m: a touch starts this far back from its aimed point
+    touch_reach: float = 0.1  # m: ... and sweeps this far past it at most
+    max_cached_scenes: int = 8  # compiled scenes kept (least recently used dropped)
+    render_width: int = 640  # render("rgb_array") size, pixels
+    render_height: int = 480
+
+    def __post_init__(self) -> None:
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
+        if self.task not in TASKS:
+            raise ValueError(f"task must be one of {TASKS}, got {self.task!r}")
+        pairs = TASK_PAIRS[self.task]
+        cats = tuple(vocab.canonical_category(c) for c in _names(self.categories, "categories"))
+        bad = [c for c in cats if c not in pairs]
+        if bad:
+            raise ValueError(
+                f"categories {bad} have no {self.task} task; valid: {', '.join(pairs)}"
+            )
+        set_("categories", tuple(dict.fromkeys(cats)))
+        affs = tuple(
+            vocab.canonical_affordance(a, allow_synonyms=False)
+            for a in _names(self.affordances, "affordances")
+        )
+        set_("affordances", tuple(dict.fromkeys(affs)))
+        if not self.pairs():
+            raise ValueError(
+                f"no {self.task} pair has categories {list(self.categories) or 'any'} and affordances {list(self.affordances)}"
+            )
+        if self.split not in SPLITS:
+            raise ValueError(f"split must be one of {SPLITS}, got {self.split!r}")
+        if not 1 <= self.objects_per_split <= MAX_OBJECTS_PER_SPLIT:
+            raise ValueError(
+                f"objects_per_split must be in 1..{MAX_OBJECTS_PER_SPLIT}, got {self.objects_per_split!r}"
+            )
+        if self.instruction_split not in INSTRUCTION_SPLITS:
+            raise ValueError(
+                f"instruction_split must be one of {INSTRUCTION_SPLITS}, got {self.instruction_split!r}"
+            )
+        if self.style not in STYLES:
+            raise ValueError(f"style must be one of {STYLES}, got {self.style!r}")
+        if self.instruction_split == "paraphrase" and self.style == "template":
+            raise ValueError(
+                "instruction_split 'paraphrase' has reasoning questions only; use style 'reasoning' or 'both'"
+            )
+        if self.n_points <= 0:
+            raise ValueError(f"n_points must be positive, got {self.n_points!r}")
+        if not 1 <= self.n_cameras <= MAX_CAMERAS:
+            raise ValueError(f"n_cameras must be in 1..{MAX_CAMERAS}, got {self.n_cameras!r}")
+        if self.sampler not in SAMPLERS:
+            raise ValueError(f"sampler must be one of {SAMPLERS}, got {self.sampler!r}")
+        set_("elevation", tuple(float(e) for e in self.elevation))
+        if len(self.elevation) != 2:
+            raise ValueError(f"elevation must be [low, high] degrees, got {self.elevation!r}")
+        if self.placement_range < 0:
+            raise ValueError(f"placement_range must be >= 0, got {self.placement_range!r}")
+        if not (self.touch_standoff > 0 and self.touch_reach > 0):
+            raise ValueError(
+                f"touch_standoff and touch_reach must be positive, got {self.touch_standoff!r}, {self.touch_reach!r}"
+            )
+        if self.max_cached_scenes < 1:
+            raise ValueError(f"max_cached_scenes must be >= 1, got {self.max_cached_scenes!r}")
+        for name in ("render_width", "render_height"):
+            if not 16 <= getattr(self, name) <= 1280:
+                raise ValueError(f"{name} must be in 16..1280 pixels, got {getattr(self, name)!r}")
+        # The sensor validates its own fields (resolution, noise, dropout, elevation).
+        self.camera_config()
+
+    def pairs(self) -> tuple[tuple[str, str], ...]:
+        """The (category, affordance) pairs episodes are drawn from, in a fixed order."""
+        table = TASK_PAIRS[self.task]
+        cats = self.categories or tuple(table)
+        return tuple(
+            (c, a) for c in cats for a in table[c] if not self.affordances or a in self.affordances
+        )
+
+    def camera_config(self) -> CameraConfig:
+        """The sensor's CameraConfig."""
+        return CameraConfig(
+            n_cameras=self.n_cameras,
+            width=self.camera_width,
+            height=self.camera_height,
+            elevation=self.elevation,
+            n_points=self.n_points,
+            sampler=self.sampler,
+            depth_noise=self.depth_noise,
+            dropout=self.dropout,
+        )
+
+    def object_seed(self, k: int) -> int:
+        """The procedural seed of object ``k`` of this split."""
+        if not 0 <= k < self.objects_per_split:
+            raise ValueError(f"object index must be in 0..{self.objects_per_split - 1}, got {k}")
+        return SPLIT_OFFSETS[self.split] + int(k)
+
+    def to_kwargs(self) -> dict[str, Any]:
+        """The fields as JSON-ready kwargs (tuples as lists), without ``task``."""
+        d = asdict(self)
+        d.pop("task")
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
+
+    @classmethod
+    def from_kwargs(cls, task: str, kwargs: dict[str, Any]) -> EnvConfig:
+        """Build from env kwargs; an unknown name is a TypeError listing the valid ones."""
+        valid = [f.name for f in fields(cls) if f.name != "task"]
+        unknown = sorted(set(kwargs) - set(valid))
+        if unknown:
+            raise TypeError(f"unknown affsim env kwargs {unknown}; valid: {', '.join(valid)}")
+        return cls(task=task, **kwargs)

@@ -1,0 +1,226 @@
+"""Policies for the affsim environments: random, oracle, and any Predictor.
+
+A policy maps one observation and its reset ``info`` to an action::
+
+    policy = OraclePolicy(env, seed=0)
+    obs, info = env.reset(seed=0)
+    action = policy(obs, info)
+
+The oracle and :class:`PredictorPolicy` share one path: per-point region
+scores -> the region planner of :mod:`affsim.sim.planner` -> the env's action
+encoding, so their success rates differ only by the segmentation.  Besides
+the observation the planner reads the sensor extrinsics
+(``info["camera_positions"]``, to orient normals), never ground truth; only
+the oracle reads ``info["gt_mask"]``.
+
+Each policy owns a ``np.random.Generator`` (``seed``) for the planner's
+sampling, so a run is reproducible.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from affsim.sim.grasp_pose import GripperSpec
+from affsim.sim.planner import GraspPlannerConfig, TouchPlannerConfig, plan_grasps, plan_touch
+from envs.actions import (
+    GRASP_DIM,
+    TOUCH_DIM,
+    Workspace,
+    encode_grasp,
+    encode_touch,
+    unit,
+)
+from envs.commands import POLICIES
+from envs.predictor import Predictor, check_scores
+
+
+@dataclass(frozen=True)
+class PlanInfo:
+    """What the last call planned (for diagnostics and evaluation records).
+
+    Attributes:
+        planned: the planner found a candidate (else a fallback action was sent).
+        region_points: points scoring >= 0.5.
+        quality: the candidate's planner quality (NaN when not planned).
+    """
+
+    planned: bool
+    region_points: int
+    quality: float
+
+
+def _task(env: gym.Env) -> tuple[str, float]:
+    base = env.unwrapped
+    task = getattr(base, "task", None)
+    if task not in ("touch", "grasp"):
+        raise TypeError(f"expected an affsim env (Touch or Grasp), got {type(base).__name__}")
+    return task, float(base.scene_config.gripper.max_opening)
+
+
+class RandomPolicy:
+    """Uniform actions: a random point of the workspace and a random unit direction.
+
+    Directions are uniform on the sphere (not uniform in the Box), yaw and
+    width uniform.  A lower bound every model should beat.
+    """
+
+    def __init__(self, env: gym.Env, seed: int | None = None) -> None:
+        self.task, _ = _task(env)
+        self.rng = np.random.default_rng(seed)
+        self.last = PlanInfo(False, 0, float("nan"))
+
+    def __call__(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:
+        point = self.rng.uniform(-1.0, 1.0, size=3)
+        direction = unit(self.rng.normal(size=3))
+        if self.task == "touch":
+            return np.concatenate([point, direction]).astype(np.float32)
+        yaw_width = self.rng.uniform(-1.0, 1.0, size=2)
+        return np.concatenate([point, direction, yaw_width]).astype(np.float32)
+
+
+class _PlannerPolicy:
+    """Scores -> region planner -> action (shared by the oracle and PredictorPolicy)."""
+
+    def __init__(
+        self,
+        env: gym.Env,
+        seed: int | None = None,
+        *,
+        grasp_config: GraspPlannerConfig | None = None,
+        touch_config: TouchPlannerConfig | None = None,
+    ) -> None:
+        self.task, self.max_opening = _task(env)
+        base = env.unwrapped
+        self.spec: GripperSpec = base.scene_config.gripper
+        self.standoff = float(base.config.touch_standoff)
+        self.rng = np.random.default_rng(seed)
+        self.grasp_config = grasp_config or GraspPlannerConfig()
+        self.touch_config = touch_config or TouchPlannerConfig()
+        self.last = PlanInfo(False, 0, float("nan"))
+
+    def scores(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:
+        raise NotImplementedError
+
+    def __call__(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:
+        return self.act_from_scores(obs, info, self.scores(obs, info))
+
+    def act_from_scores(
+        self, obs: dict[str, Any], info: dict[str, Any], scores: np.ndarray
+    ) -> np.ndarray:
+        """The planned action for per-point ``scores`` (N,) in [0, 1]."""
+        points = np.asarray(obs["points"], dtype=np.float32)
+        s = check_scores(scores, len(points))
+        ws = Workspace.from_points(points)
+        vps = info.get("camera_positions")
+        n_region = int((s >= 0.5).sum())
+        if self.task == "touch":
+            cand = plan_touch(
+                points,
+                s,
+                rng=self.rng,
+                viewpoints=vps,
+                standoff=self.standoff,
+                spec=self.spec,
+                config=self.touch_config,
+            )
+            if cand is None:
+                self.last = PlanInfo(False, n_region, float("nan"))
+                return self._fallback(points, s, ws)
+            self.last = PlanInfo(True, n_region, cand.quality)
+            return encode_touch(cand.point, cand.direction, ws)
+        cands = plan_grasps(
+            points, s, spec=self.spec, rng=self.rng, viewpoints=vps, config=self.grasp_config
+        )
+        if not cands:
+            self.last = PlanInfo(False, n_region, float("nan"))
+            return self._fallback(points, s, ws)
+        self.last = PlanInfo(True, n_region, cands[0].quality)
+        return encode_grasp(cands[0].pose, ws, self.max_opening)
+
+    def _fallback(self, points: np.ndarray, s: np.ndarray, ws: Workspace) -> np.ndarray:
+        # Nothing plannable: aim straight down at the best-scoring point, hand wide open.
+        target = points[int(np.argmax(s))].astype(np.float64)
+        if self.task == "touch":
+            return encode_touch(target, np.array([0.0, 0.0, -1.0]), ws)
+        u = np.clip(ws.to_normalised(target), -1.0, 1.0)
+        return np.concatenate([u, [0.0, 0.0, -1.0], [0.0, 1.0]]).astype(np.float32)
+
+
+class OraclePolicy(_PlannerPolicy):
+    """Plans on the ground-truth region (``info["gt_mask"]``): the upper bound of the pipeline."""
+
+    def scores(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:
+        if "gt_mask" not in info:
+            raise KeyError("OraclePolicy needs the reset info's 'gt_mask'")
+        return np.asarray(info["gt_mask"], dtype=np.float32)
+
+
+class PredictorPolicy(_PlannerPolicy):
+    """Plans on a model's scores: ``predictor.predict(points, instruction)``.
+
+    Args:
+        env: the affsim env the actions are for.
+        predictor: any object with the :class:`envs.predictor.Predictor` methods.
+        seed: seeds the planner.
+    """
+
+    def __init__(self, env: gym.Env, predictor: Predictor, seed: int | None = None, **kw) -> None:
+        if not isinstance(predictor, Predictor):
+            raise TypeError(
+                f"{type(predictor).__name__} is not a Predictor: it needs predict(points, instruction) and predict_batch(points, instructions)"
+            )
+        super().__init__(env, seed, **kw)
+        self.predictor = predictor
+        self.last_batch: list[PlanInfo] = []
+
+    def scores(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:
+        points = np.asarray(obs["points"], dtype=np.float32)
+        return check_scores(self.predictor.predict(points, str(obs["instruction"])), len(points))
+
+    def act_batch(self, obs: list[dict[str, Any]], infos: list[dict[str, Any]]) -> np.ndarray:
+        """(B, D) actions for B observations, scoring them in one ``predict_batch`` call."""
+        points = np.stack([np.asarray(o["points"], dtype=np.float32) for o in obs])
+        scores = np.asarray(
+            self.predictor.predict_batch(points, [str(o["instruction"]) for o in obs])
+        )
+        if scores.shape != points.shape[:2]:
+            raise ValueError(
+                f"predict_batch returned shape {scores.shape}, expected {points.shape[:2]}"
+            )
+        actions, self.last_batch = [], []
+        for o, i, s in zip(obs, infos, scores, strict=True):
+            actions.append(self.act_from_scores(o, i, s))
+            self.last_batch.append(self.last)
+        return np.stack(actions)
+
+
+def make_policy(
+    name: str, env: gym.Env, seed: int | None = None, predictor: Predictor | None = None
+):
+    """A policy by name: "random", "oracle" or "predictor" (which needs ``predictor``)."""
+    if name == "random":
+        return RandomPolicy(env, seed)
+    if name == "oracle":
+        return OraclePolicy(env, seed)
+    if name == "predictor":
+        if predictor is None:
+            raise ValueError("policy 'predictor' needs a predictor object")
+        return PredictorPolicy(env, predictor, seed)
+    raise ValueError(f"unknown policy {name!r}; valid: {', '.join(POLICIES)}")
+
+
+__all__ = [
+    "GRASP_DIM",
+    "POLICIES",
+    "TOUCH_DIM",
+    "OraclePolicy",
+    "PlanInfo",
+    "PredictorPolicy",
+    "RandomPolicy",
+    "make_policy",
+]

@@ -1,0 +1,155 @@
+"""affsim/Touch-v0: touch the part of an object that answers a question."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from affsim.sim.primitives import touch
+from affsim.sim.scoring import score_touch
+from envs import render as draw
+from envs.actions import TOUCH_DIM, decode_touch, encode_touch
+from envs.base import AffordanceEnv, _Episode
+
+TOUCH_TERMS = ("in_region", "hit_object", "hit_table", "start_clear")
+
+
+class TouchEnv(AffordanceEnv):
+    """Touch the region of an object that a free-language question asks for.
+
+    ## Description
+
+    Each episode places one procedural object (a mug, a knife, a door ...) at a
+    random pose on a table, asks a question about it ("Where would you press to
+    switch this on?") and shows the object as a partial, fused point cloud from
+    ``n_cameras`` depth cameras.  The agent answers with one straight probe
+    stroke.  A 4 mm sphere-tipped probe sweeps along the stroke until its first
+    contact; the episode succeeds if that contact lies on a part carrying the
+    asked affordance.  Episodes are one step long.
+
+    Episodes draw, with ``env.np_random``: a category uniformly from the
+    configured ones, then one of its configured affordances uniformly, an object
+    ``k`` of the split (seed ``SPLIT_OFFSETS[split] + k``, see
+    :mod:`envs.config`), a question from the instruction split and style, the
+    object's position in ``[-placement_range, placement_range]^2`` and yaw, and
+    the camera viewpoints.
+
+    ## Observation
+
+    ``Dict``:
+
+    * ``points``: ``Box(-10, 10, (n_points, 3), float32)``, world frame (metres,
+      z up, the table top is z = 0).
+    * ``instruction``: ``Text(max_length=256, charset=string.printable)``.
+    * optional (kwargs): ``rgb`` ``(H, W, 3) uint8`` and ``depth`` ``(H, W)
+      float32`` from the first sensor camera, ``normals`` ``(n_points, 3)``.
+
+    Ground truth is never in the observation: ``reset`` returns it in ``info``
+    (``gt_mask`` (N,) bool: the points on the asked region; ``part_ids``,
+    ``part_names``, ``region_parts``, ``category``, ``affordance``,
+    ``question``, ``object_seed``), along with sensor extrinsics
+    (``camera_positions`` (K, 3)) and the episode's workspace.
+
+    ## Action
+
+    ``Box(-1, 1, (6,), float32)``: ``[point (3), direction (3)]``.  ``point`` is
+    where the stroke aims, in the episode's workspace (the observed cloud's
+    bounding box grown by 25% plus 3 cm per side, :class:`envs.actions.Workspace`);
+    ``direction`` points into the surface and is normalised (zero: straight
+    down).  The probe starts ``touch_standoff`` before the point and sweeps at
+    most ``touch_standoff + touch_reach``.  Use :meth:`encode_action` and
+    :meth:`decode_action` to convert from and to world coordinates.
+
+    ## Reward and Success
+
+    ``reward = float(info["success"])``; ``terminated`` is always True.
+    ``info["success"]``: the first probe contact is on a part carrying the
+    affordance and the stroke did not start inside geometry.  Named terms in
+    ``info["terms"]``: ``in_region``, ``hit_object``, ``hit_table``,
+    ``start_clear``.  Also in ``info``: ``part`` (the part touched, "" if
+    none), ``contact_position`` (3,) (where the probe tip stopped: the first
+    contact, else the end of the sweep), ``distance_to_region`` (m,
+    0 on a region part; from the contact, or from the aimed point if nothing
+    was touched, to a fixed surface sample of the region), ``travel``,
+    ``aimed_point``, ``direction``, ``blowup``.
+
+    ## Arguments
+
+    ``gym.make("affsim/Touch-v0", render_mode=None, **kwargs)``; every kwarg is
+    JSON-serialisable and documented in :class:`envs.config.EnvConfig`:
+    ``categories``, ``affordances``, ``split`` (train/val/test objects),
+    ``objects_per_split``, ``instruction_split`` (train, closed, paraphrase,
+    open), ``style`` (template, reasoning, both), ``n_points``, ``n_cameras``,
+    ``camera_width``/``camera_height``, ``elevation``, ``depth_noise``,
+    ``dropout``, ``sampler``, ``placement_range``, ``observe_rgb``,
+    ``observe_depth``, ``observe_normals``, ``touch_standoff``,
+    ``touch_reach``, ``max_cached_scenes``, ``render_width``/``render_height``.
+    ``render_mode="rgb_array"`` renders a fixed view with the region's parts
+    in orange, the stroke as a blue arrow and the contact as a green (in the
+    region) or red sphere.  ``reset(options=...)`` may fix ``category``,
+    ``affordance``, ``object_index`` or ``question``.
+
+    ## Version History
+
+    * v0: initial release.
+    """
+
+    task = "touch"
+    action_dim = TOUCH_DIM
+
+    def encode_action(self, point: np.ndarray, direction: np.ndarray) -> np.ndarray:
+        """(6,) float32 action aiming at world ``point`` (3,) along ``direction`` (3,)."""
+        return encode_touch(point, direction, self.workspace)
+
+    def decode_action(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(aimed point (3,), unit direction (3,)) in the world frame."""
+        return decode_touch(action, self.workspace)
+
+    def _execute(self, action: np.ndarray, ep: _Episode) -> dict[str, Any]:
+        cfg = self.config
+        point, direction = decode_touch(action, ep.workspace)
+        start = point - cfg.touch_standoff * direction
+        res = touch(
+            ep.entry.scene, start, direction, max_distance=cfg.touch_standoff + cfg.touch_reach
+        )
+        # A first contact at the very start means the stroke began inside something.
+        start_clear = not ((res.hit or res.hit_table) and res.distance <= 1e-4)
+        in_region = score_touch(res, ep.affordance)
+        success = bool(in_region and start_clear)
+        # Where the probe tip stopped: at the first contact, else at the end of the sweep.
+        tip = start + float(res.distance) * direction
+        if res.contact is not None:
+            contact = np.asarray(res.contact.position, dtype=np.float64).copy()
+            dist = 0.0 if in_region else float(self._distance_to_region(ep, contact[None])[0])
+        else:
+            contact = None
+            dist = float(self._distance_to_region(ep, point[None])[0])
+        ep.overlay = {"start": start, "point": point, "contact": contact, "success": success}
+        return {
+            "success": success,
+            "terms": {
+                "in_region": bool(in_region),
+                "hit_object": bool(res.hit),
+                "hit_table": bool(res.hit_table),
+                "start_clear": bool(start_clear),
+            },
+            "part": res.contact.part_name if res.contact is not None else "",
+            "contact_position": contact if contact is not None else tip,
+            "distance_to_region": dist,
+            "travel": float(res.distance),
+            "aimed_point": point.copy(),
+            "direction": direction.copy(),
+            "blowup": res.blowup,
+        }
+
+    def _draw_action(self, scn: mujoco.MjvScene, ep: _Episode) -> None:
+        o = ep.overlay
+        if not o:
+            return
+        size = max(0.004, 0.02 * ep.view_radius)
+        draw.add_segment(scn, o["start"], o["point"], 0.5 * size, draw.ACTION_RGBA, arrow=True)
+        if o["contact"] is not None:
+            rgba = draw.HIT_RGBA if o["success"] else draw.MISS_RGBA
+            draw.add_sphere(scn, o["contact"], size, rgba)

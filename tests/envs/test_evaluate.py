@@ -1,0 +1,75 @@
+"""affsim eval-policy: the rate, its Wilson interval, per-category rates, the JSON."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import pytest
+
+from envs.commands import add_eval_policy
+from envs.evaluate import EvalConfig, config_from_args, run
+
+SMALL = {"categories": ["Mug", "Knife"], "n_points": 512, "n_cameras": 1}
+
+
+def test_run_writes_summary_and_records(tmp_path: Path) -> None:
+    out = tmp_path / "eval.json"
+    res = run(EvalConfig(env="affsim/Touch-v0", episodes=3, out=str(out), env_kwargs=SMALL))
+    data = json.loads(out.read_text())
+    assert data["episodes"] == 3 and len(data["records"]) == 3
+    lo, hi = data["ci95"]
+    assert 0.0 <= lo <= data["success_rate"] <= hi <= 1.0
+    assert set(data["per_category"]) <= {"Mug", "Knife"}
+    assert sum(v["episodes"] for v in data["per_category"].values()) == 3
+    assert data["env_kwargs"]["split"] == "test"
+    assert res.summary["successes"] == sum(r["success"] for r in res.records)
+
+
+def test_cli_arguments(tmp_path: Path) -> None:
+    parser = argparse.ArgumentParser(prog="affsim")
+    add_eval_policy(parser.add_subparsers(dest="command"))
+    out = tmp_path / "e.json"
+    args = parser.parse_args(
+        [
+            "eval-policy",
+            "--env",
+            "affsim/Touch-v0",
+            "--policy",
+            "random",
+            "--episodes",
+            "2",
+            "--categories",
+            "Knife",
+            "--env-kwargs",
+            '{"n_points": 512, "n_cameras": 1}',
+            "-o",
+            str(out),
+        ]
+    )
+    cfg = config_from_args(args)
+    assert cfg.env_kwargs == {"n_points": 512, "n_cameras": 1, "categories": ["Knife"]}
+    text = args.handler(args)
+    assert "95% Wilson CI" in text and "Knife" in text and out.exists()
+
+
+def test_bad_config() -> None:
+    with pytest.raises(ValueError, match="predictor"):
+        EvalConfig(policy="predictor")
+    with pytest.raises(ValueError, match="episodes"):
+        EvalConfig(episodes=0)
+
+
+def test_workers_run_the_same_episodes(tmp_path: Path) -> None:
+    base = {"env": "affsim/Touch-v0", "policy": "oracle", "episodes": 3, "env_kwargs": SMALL}
+    one = run(EvalConfig(**base, workers=1, out=str(tmp_path / "1.json")))
+    two = run(EvalConfig(**base, workers=2, out=str(tmp_path / "2.json")))
+    assert one.records == two.records
+
+
+def test_the_affsim_cli_finds_the_command() -> None:
+    from importlib.metadata import entry_points
+
+    eps = {ep.name: ep.value for ep in entry_points(group="affsim.commands")}
+    assert eps.get("eval-policy") == "envs.commands:add_eval_policy"
