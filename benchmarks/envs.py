@@ -16,10 +16,9 @@ point cloud, and the physics of the action.  Two settings per env:
 
 The vector env is ``envs.make_vec`` (spawned workers) with explicit seeds per
 batch, so both modes run exactly the same episodes (seeds 0..n-1); its
-start-up is not timed.  Rendering does not scale across processes here: with
-MuJoCo on Mesa's software EGL, two processes rendering at once each get about
-half a core (a 3-camera observation takes ~55 ms alone, ~150 ms each with two
-at once), so the vector env gains on physics and scene building only.
+start-up is not timed.  Both processes compete for the same 2 cores, and
+rendering is software (Mesa EGL), so the ratio depends heavily on what else
+the machine is doing: run it on an idle machine.
 """
 
 from __future__ import annotations
@@ -108,9 +107,8 @@ def main() -> None:
         f"One episode = reset(seed=i) + one step with a random action from default_rng(i), the same episodes in both modes; default kwargs (2048 points, "
         f"3 cameras, all categories of the task); {a.episodes} timed episodes per cell after "
         f"warm-up; 'cached objects' is Mugs with `objects_per_split=4`, all cached. "
-        "Two processes rendering at once each get about half a core on this machine's "
-        "software EGL, so the vector env speeds up physics and scene building, not "
-        "rendering (Touch-v0 is mostly rendering).\n\n" + "\n".join(lines)
+        "Measured on an otherwise idle machine (rendering is software EGL on the same "
+        "2 cores, so load from other processes lowers the ratio).\n\n" + "\n".join(lines)
     )
     print(body)
     cmd = f"python -m benchmarks.envs --episodes {a.episodes} --workers {a.workers}"
