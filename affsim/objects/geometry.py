@@ -308,6 +308,46 @@ def offset_profile(outer: ArrayLike, thickness: float) -> np.ndarray:
     return inner
 
 
+def _profile_hull_depth(points: np.ndarray) -> float:
+    """Deepest any of the (k, 2) points lies inside their own convex hull."""
+    eq = ConvexHull(points).equations
+    return float(np.max(np.min(-(points @ eq[:, :2].T + eq[:, 2]), axis=1)))
+
+
+def curvature_bands(
+    outer: np.ndarray, thickness: float, tol: float = 0.0008, per_band: int = 3
+) -> tuple[np.ndarray, int]:
+    """Resample a dense (r, z) profile so that ``lathe_shell(rows=bands)`` follows its curves.
+
+    Use it for strongly curved vessel walls (bottles, bowls, vases): evenly cut
+    rows would let wall pieces bridge a curve.
+
+    ``lathe_shell`` fills each band of wall with one hull per wedge; a band that
+    curves lets the hull bridge the curve, into the cavity or out of the
+    surface.  Bands grow along the profile while no wall point lies deeper than
+    ``tol`` inside the band's hull, then each gets ``per_band`` segments so the
+    evenly spaced row cuts land on the band ends.
+
+    Returns:
+        the resampled profile and the band count (``rows``).
+    """
+    inner = offset_profile(outer, thickness)
+    cuts, i = [0], 0
+    while i < len(outer) - 1:
+        j = i + 1
+        while (
+            j + 1 < len(outer)
+            and _profile_hull_depth(np.concatenate([outer[i : j + 2], inner[i : j + 2]])) <= tol
+        ):
+            j += 1
+        cuts.append(j)
+        i = j
+    pts = [outer[:1]] + [
+        resample_path(outer[a : b + 1], per_band + 1)[1:] for a, b in itertools.pairwise(cuts)
+    ]
+    return np.concatenate(pts), len(cuts) - 1
+
+
 def auto_wedges(radius: float, thickness: float) -> int:
     """Fewest wedges (multiple of 8, 16..48) with seam sliver <= thickness / 3."""
     for w in range(16, 49, 8):
@@ -456,7 +496,7 @@ def tube(
 
 
 def resample_path(path: ArrayLike, count: int) -> np.ndarray:
-    """``count`` points (count, 3) evenly spaced by arc length along a polyline."""
+    """``count`` points (count, d) evenly spaced by arc length along a polyline (k, d)."""
     pts = np.asarray(path, dtype=float)
     seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     s = np.concatenate([[0.0], np.cumsum(seg)])

@@ -12,10 +12,7 @@ T-``stopper``, as fits the body.
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
-from scipy.spatial import ConvexHull
 
 from affsim.objects import geometry as g
 from affsim.objects.family import Family, PartSpec
@@ -39,45 +36,8 @@ def _lerp(bounds: tuple[float, float], t: float) -> float:
     return bounds[0] + t * (bounds[1] - bounds[0])
 
 
-def _hull_depth(points: np.ndarray) -> float:
-    """Deepest any of the (k, 2) points lies inside their own convex hull."""
-    eq = ConvexHull(points).equations
-    return float(np.max(np.min(-(points @ eq[:, :2].T + eq[:, 2]), axis=1)))
-
-
-def _banded(
-    outer: np.ndarray, thickness: float, tol: float = 0.0008, per_band: int = 3
-) -> tuple[np.ndarray, int]:
-    """Resample a dense (r, z) profile so that ``lathe_shell(rows=bands)`` follows its curves.
-
-    ``lathe_shell`` fills each band of wall with one hull per wedge; a band that
-    curves lets the hull bridge the curve, into the cavity or out of the
-    surface.  Bands grow along the profile while no wall point lies deeper than
-    ``tol`` inside the band's hull, then each gets ``per_band`` segments so the
-    evenly spaced row cuts land on the band ends.
-
-    Returns:
-        the resampled profile and the band count (``rows``).
-    """
-    inner = g.offset_profile(outer, thickness)
-    cuts, i = [0], 0
-    while i < len(outer) - 1:
-        j = i + 1
-        while (
-            j + 1 < len(outer)
-            and _hull_depth(np.concatenate([outer[i : j + 2], inner[i : j + 2]])) <= tol
-        ):
-            j += 1
-        cuts.append(j)
-        i = j
-    pts = [outer[:1]] + [
-        g.resample_path(outer[a : b + 1], per_band + 1)[1:] for a, b in itertools.pairwise(cuts)
-    ]
-    return np.concatenate(pts), len(cuts) - 1
-
-
 def _shell(outer: np.ndarray, wall: float, **kwargs) -> g.Shape:
-    profile, rows = _banded(outer, wall)
+    profile, rows = g.curvature_bands(outer, wall, tol=0.0008)
     return g.lathe_shell(profile, wall, rows=rows, wedges=16, **kwargs)
 
 
