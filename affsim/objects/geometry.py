@@ -504,6 +504,42 @@ def resample_path(path: ArrayLike, count: int) -> np.ndarray:
     return np.stack([np.interp(t, s, pts[:, i]) for i in range(pts.shape[1])], axis=1)
 
 
+def loft(rings: np.ndarray, *, cap_start: bool = True, cap_end: bool = True) -> Shape:
+    """Surface through (k, m, 3) convex rings, one convex piece per pair of rings.
+
+    Like :func:`tube` for arbitrary convex cross-sections (knife handles,
+    scissor blades, headphone bands); an end left uncapped continues into
+    another part without a hidden joint face.
+    """
+    k, m, _ = rings.shape
+    verts = rings.reshape(-1, 3)
+    idx = np.arange(k * m).reshape(k, m)
+    a, b = idx[:-1], idx[1:]
+    a2, b2 = np.roll(a, -1, axis=1), np.roll(b, -1, axis=1)
+    faces = np.concatenate([np.stack([a, b, b2], -1), np.stack([a, b2, a2], -1)]).reshape(-1, 3)
+    tri = verts[faces]
+    axis = np.repeat(0.5 * (rings[:-1] + rings[1:]).mean(axis=1), m, axis=0)
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    if np.einsum("ij,ij->", normal, tri.mean(axis=1) - np.tile(axis, (2, 1))) < 0:
+        faces = faces[:, ::-1]
+    faces, extra = [faces], []
+    for end, flag, step in ((0, cap_start, 1), (k - 1, cap_end, -1)):
+        if not flag:
+            continue
+        centre = rings[end].mean(axis=0)
+        fan = np.stack([np.full(m, len(verts) + len(extra)), idx[end], np.roll(idx[end], -1)], -1)
+        n = np.cross(rings[end] - centre, np.roll(rings[end], -1, axis=0) - centre).sum(axis=0)
+        if n @ (rings[end + step].mean(axis=0) - centre) > 0:  # must face away from the body
+            fan = fan[:, ::-1]
+        extra.append(centre)
+        faces.append(fan)
+    mesh = trimesh.Trimesh(
+        np.concatenate([verts, *[e[None] for e in extra]]), np.concatenate(faces)
+    )
+    pieces = tuple(convex_mesh(np.concatenate([rings[i], rings[i + 1]])) for i in range(k - 1))
+    return Shape(mesh, pieces)
+
+
 def arc(
     center: ArrayLike,
     radius: float,

@@ -16,7 +16,6 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
-import trimesh
 
 from affsim.objects import geometry as g
 from affsim.objects.family import Family, PartSpec
@@ -26,41 +25,6 @@ CUPS = ("round", "oval")
 MOUNTS = ("fork", "stem")
 BANDS = ("padded", "plain")
 POSES = ("pads-down", "pads-up")
-
-
-def _loft(rings: np.ndarray, *, cap_start: bool = True, cap_end: bool = True) -> g.Shape:
-    """Surface through (k, m, 3) convex rings, one convex piece per pair of rings.
-
-    Like ``geometry.tube`` for arbitrary convex cross-sections; an end left
-    uncapped continues into another part without a hidden joint face.
-    """
-    k, m, _ = rings.shape
-    verts = rings.reshape(-1, 3)
-    idx = np.arange(k * m).reshape(k, m)
-    a, b = idx[:-1], idx[1:]
-    a2, b2 = np.roll(a, -1, axis=1), np.roll(b, -1, axis=1)
-    faces = np.concatenate([np.stack([a, b, b2], -1), np.stack([a, b2, a2], -1)]).reshape(-1, 3)
-    tri = verts[faces]
-    axis = np.repeat(0.5 * (rings[:-1] + rings[1:]).mean(axis=1), m, axis=0)
-    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    if np.einsum("ij,ij->", normal, tri.mean(axis=1) - np.tile(axis, (2, 1))) < 0:
-        faces = faces[:, ::-1]
-    faces, extra = [faces], []
-    for end, flag, step in ((0, cap_start, 1), (k - 1, cap_end, -1)):
-        if not flag:
-            continue
-        centre = rings[end].mean(axis=0)
-        fan = np.stack([np.full(m, len(verts) + len(extra)), idx[end], np.roll(idx[end], -1)], -1)
-        n = np.cross(rings[end] - centre, np.roll(rings[end], -1, axis=0) - centre).sum(axis=0)
-        if n @ (rings[end + step].mean(axis=0) - centre) > 0:  # must face away from the body
-            fan = fan[:, ::-1]
-        extra.append(centre)
-        faces.append(fan)
-    mesh = trimesh.Trimesh(
-        np.concatenate([verts, *[e[None] for e in extra]]), np.concatenate(faces)
-    )
-    pieces = tuple(g.convex_mesh(np.concatenate([rings[i], rings[i + 1]])) for i in range(k - 1))
-    return g.Shape(mesh, pieces)
 
 
 def _sweep_flat(path: np.ndarray, radial: float, vertical: float) -> g.Shape:
@@ -74,7 +38,7 @@ def _sweep_flat(path: np.ndarray, radial: float, vertical: float) -> g.Shape:
         + outline[None, :, :1] * side[:, None, :]
         + outline[None, :, 1:] * np.array([0, 0, 1.0])
     )
-    return _loft(rings)
+    return g.loft(rings)
 
 
 def _cup(

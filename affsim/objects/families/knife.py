@@ -11,7 +11,6 @@ the handle is ``straight``, ``contoured`` (finger bulge, flared butt) or
 from __future__ import annotations
 
 import numpy as np
-import trimesh
 from scipy.spatial import ConvexHull
 
 from affsim.objects import geometry as g
@@ -34,41 +33,6 @@ EDGE = 0.0003  # m: thickness left at the cutting edge
 
 def _lerp(bounds: tuple[float, float], t: float) -> float:
     return bounds[0] + t * (bounds[1] - bounds[0])
-
-
-def _loft(rings: np.ndarray, *, cap_start: bool = True, cap_end: bool = True) -> g.Shape:
-    """Surface through (k, m, 3) convex rings, one convex piece per pair of rings.
-
-    Like ``geometry.tube`` for arbitrary convex cross-sections; an end left
-    uncapped continues into another part without a hidden joint face.
-    """
-    k, m, _ = rings.shape
-    verts = rings.reshape(-1, 3)
-    idx = np.arange(k * m).reshape(k, m)
-    a, b = idx[:-1], idx[1:]
-    a2, b2 = np.roll(a, -1, axis=1), np.roll(b, -1, axis=1)
-    faces = np.concatenate([np.stack([a, b, b2], -1), np.stack([a, b2, a2], -1)]).reshape(-1, 3)
-    tri = verts[faces]
-    axis = np.repeat(0.5 * (rings[:-1] + rings[1:]).mean(axis=1), m, axis=0)
-    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    if np.einsum("ij,ij->", normal, tri.mean(axis=1) - np.tile(axis, (2, 1))) < 0:
-        faces = faces[:, ::-1]
-    faces, extra = [faces], []
-    for end, flag, step in ((0, cap_start, 1), (k - 1, cap_end, -1)):
-        if not flag:
-            continue
-        centre = rings[end].mean(axis=0)
-        fan = np.stack([np.full(m, len(verts) + len(extra)), idx[end], np.roll(idx[end], -1)], -1)
-        n = np.cross(rings[end] - centre, np.roll(rings[end], -1, axis=0) - centre).sum(axis=0)
-        if n @ (rings[end + step].mean(axis=0) - centre) > 0:  # must face away from the body
-            fan = fan[:, ::-1]
-        extra.append(centre)
-        faces.append(fan)
-    mesh = trimesh.Trimesh(
-        np.concatenate([verts, *[e[None] for e in extra]]), np.concatenate(faces)
-    )
-    pieces = tuple(g.convex_mesh(np.concatenate([rings[i], rings[i + 1]])) for i in range(k - 1))
-    return g.Shape(mesh, pieces)
 
 
 def _blade_edges(
@@ -212,16 +176,16 @@ def build(rng: np.random.Generator):
     handle_len = total - blade_len - bolster_len
     butt, front = -handle_len - bolster_len, -bolster_len + 0.002
     shapes = {
-        "handle": _loft(_handle_rings(style, butt, front, width, thick, yc, exponent)),
-        "blade": _loft(rings[: tip_at + 1], cap_end=False),
-        "tip": _loft(rings[tip_at:], cap_start=False),
+        "handle": g.loft(_handle_rings(style, butt, front, width, thick, yc, exponent)),
+        "blade": g.loft(rings[: tip_at + 1], cap_end=False),
+        "tip": g.loft(rings[tip_at:], cap_start=False),
     }
     if bolster == "bolster":
         outline = g.superellipse(width / 2, thick / 2, exponent, 32)[1::2]
         scale = [(1.06, 1.06), (1.04, 1.0), (0.9, 2.2 * spine_t / thick)]
         xs = (-bolster_len, -0.3 * bolster_len, 0.003)
         sections = [_section(x, yc, outline, *sc) for x, sc in zip(xs, scale, strict=True)]
-        shapes["bolster"] = _loft(np.stack(sections))
+        shapes["bolster"] = g.loft(np.stack(sections))
     shapes = _rest_flat(shapes)
 
     params = {
