@@ -157,6 +157,47 @@ def box_between(lo: ArrayLike, hi: ArrayLike) -> Shape:
     return box(hi - lo, (lo + hi) / 2)
 
 
+def hollow_box(lo: ArrayLike, hi: ArrayLike, sheet: float = 0.0015) -> Shape:
+    """A box drawn as one closed surface but filled only by its six sheet walls.
+
+    Appliance carcasses and doors are hollow; filled solid, a dishwasher would
+    weigh a quarter of a tonne.  Boxes too thin to hollow come back solid.
+    """
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    solid = box_between(lo, hi)
+    if np.min(hi - lo) <= 4 * sheet:
+        return solid
+    pieces = []
+    for axis in range(3):
+        for end in (0, 1):
+            a, b = lo.copy(), hi.copy()
+            if end == 0:
+                b[axis] = lo[axis] + sheet
+            else:
+                a[axis] = hi[axis] - sheet
+            pieces.append(box_between(a, b).mesh)
+    return Shape(solid.mesh, tuple(pieces))
+
+
+def open_front_liner(lo: ArrayLike, hi: ArrayLike, t: float, overlap: float = 0.0005) -> Shape:
+    """Five slabs of thickness ``t`` lining the box ``lo..hi`` from inside, open at -y.
+
+    Each slab reaches ``overlap`` into the wall behind it, burying that wall's
+    inner face (a joint is buried, never coincident).
+    """
+    (x0, y0, z0), (x1, y1, z1) = lo, hi
+    ov = overlap
+    return union(
+        [
+            box_between((x0 - ov, y0, z0), (x0 + t, y1, z1)),
+            box_between((x1 - t, y0, z0), (x1 + ov, y1, z1)),
+            box_between((x0, y0, z0 - ov), (x1, y1, z0 + t)),
+            box_between((x0, y0, z1 - t), (x1, y1, z1 + ov)),
+            box_between((x0, y1 - t, z0), (x1, y1 + ov, z1)),
+        ]
+    )
+
+
 def cylinder(
     radius: float,
     p0: ArrayLike,

@@ -27,43 +27,6 @@ SIDE = SHEET  # cabinet side and back sheets
 LINER = 0.003  # plastic tub wall
 
 
-def _panel(lo, hi, sheet: float = SHEET) -> g.Shape:
-    """A box drawn as one closed surface but filled only by its six sheet walls.
-
-    Appliance panels are hollow; filling them solid would make a dishwasher weigh
-    a quarter of a tonne.  Boxes too thin to hollow come back solid.
-    """
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    solid = g.box_between(lo, hi)
-    if np.min(hi - lo) <= 4 * sheet:
-        return solid
-    pieces = []
-    for axis in range(3):
-        for end in (0, 1):
-            a, b = lo.copy(), hi.copy()
-            if end == 0:
-                b[axis] = lo[axis] + sheet
-            else:
-                a[axis] = hi[axis] - sheet
-            pieces.append(g.box_between(a, b).mesh)
-    return g.Shape(solid.mesh, tuple(pieces))
-
-
-def _liner(lo, hi, t: float) -> g.Shape:
-    """Five slabs lining the box ``lo..hi`` from inside, open at the front (-y).
-
-    Each slab reaches ``OV`` into the wall behind it, burying that wall's inner face.
-    """
-    (x0, y0, z0), (x1, y1, z1) = lo, hi
-    return g.union([
-        g.box_between((x0 - OV, y0, z0), (x0 + t, y1, z1)),
-        g.box_between((x1 - t, y0, z0), (x1 + OV, y1, z1)),
-        g.box_between((x0, y0, z0 - OV), (x1, y1, z0 + t)),
-        g.box_between((x0, y0, z1 - t), (x1, y1, z1 + OV)),
-        g.box_between((x0, y1 - t, z0), (x1, y1 + OV, z1)),
-    ])
-
-
 def _rack(lo, hi, rod: float, n_x: int, n_y: int, tine_rows: tuple[float, ...]) -> g.Shape:
     """Wire basket in ``lo..hi``: floor grid, top and mid rails, corner posts, upright tines.
 
@@ -131,13 +94,13 @@ def build(rng: np.random.Generator):
     body = [
         *(g.box_between((x, y0, foot_h), (x + SIDE, d2, z_ceil + OV)) for x in (-w2, w2 - SIDE)),
         g.box_between((-w2 + SIDE - OV, d2 - SIDE, foot_h), (w2 - SIDE + OV, d2, z_ceil + OV)),
-        _panel((-w2 + SIDE - OV, y0 + kick, foot_h), (w2 - SIDE + OV, d2 - SIDE + OV, base_h)),
+        g.hollow_box((-w2 + SIDE - OV, y0 + kick, foot_h), (w2 - SIDE + OV, d2 - SIDE + OV, base_h)),
         *(g.cylinder(0.015, (sx * (w2 - 0.04), y, 0.0), (sx * (w2 - 0.04), y, foot_h + OV))
           for sx in (-1, 1) for y in (y0 + kick + 0.03, d2 - 0.05)),
         *(g.cylinder(0.008, (sx * (w2 - 0.035), y0, base_h), (sx * (w2 - SIDE / 2), y0, base_h))
           for sx in (-1, 1)),  # hinge pins: the door's only link to the cabinet when open
     ]
-    top = _panel((-w2, -d2, z_ceil), (w2, d2, height))
+    top = g.hollow_box((-w2, -d2, z_ceil), (w2, d2, height))
 
     # Tub: liner, spray arms under each rack, runners carrying the upper rack.
     xl, xr = -w2 + SIDE + LINER, w2 - SIDE - LINER
@@ -149,7 +112,7 @@ def build(rng: np.random.Generator):
     up_z1 = up_z0 + rng.uniform(0.12, 0.15)
     arm = 0.4 * (xr - xl)
     tub = [
-        _liner((-w2 + SIDE, y0, base_h), (w2 - SIDE, d2 - SIDE, z_ceil), LINER),
+        g.open_front_liner((-w2 + SIDE, y0, base_h), (w2 - SIDE, d2 - SIDE, z_ceil), LINER),
         g.cylinder(0.02, (0, yc, zb - OV), (0, yc, zb + 0.014)),
         g.box_between((-arm, yc - 0.015, zb + 0.01), (arm, yc + 0.015, zb + 0.02)),
         g.box_between((-arm, yc - 0.015, up_z0 - 0.025), (arm, yc + 0.015, up_z0 - 0.015)),
@@ -169,7 +132,7 @@ def build(rng: np.random.Generator):
     # Door, handle and controls, modelled closed and then swung about the hinge line.
     door_top = z_ceil - (0.003 if controls == "front" else 0.007)
     dw = width - 0.004
-    door = _panel((-dw / 2, -d2, base_h), (dw / 2, y0 + OV, door_top))
+    door = g.hollow_box((-dw / 2, -d2, base_h), (dw / 2, y0 + OV, door_top))
     if controls == "front":
         zc, yf = door_top - panel_h / 2, -d2 - 0.003
         ctl = [g.box_between((-dw / 2, yf, door_top - panel_h), (dw / 2, -d2 + OV, door_top))]

@@ -23,43 +23,6 @@ SHEET = 0.0015  # sheet-metal gauge of walls and hollow panels (the brief's mini
 OV = 0.0005  # how far touching panels reach into each other: joints are buried, not coincident
 
 
-def _panel(lo, hi, sheet: float = SHEET) -> g.Shape:
-    """A box drawn as one closed surface but filled only by its six sheet walls.
-
-    The door and the electronics bay are hollow; filled solid they would weigh
-    several times too much.  Boxes too thin to hollow come back solid.
-    """
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    solid = g.box_between(lo, hi)
-    if np.min(hi - lo) <= 4 * sheet:
-        return solid
-    pieces = []
-    for axis in range(3):
-        for end in (0, 1):
-            a, b = lo.copy(), hi.copy()
-            if end == 0:
-                b[axis] = lo[axis] + sheet
-            else:
-                a[axis] = hi[axis] - sheet
-            pieces.append(g.box_between(a, b).mesh)
-    return g.Shape(solid.mesh, tuple(pieces))
-
-
-def _liner(lo, hi, t: float) -> g.Shape:
-    """Five slabs lining the box ``lo..hi`` from inside, open at the front (-y).
-
-    Each slab reaches ``OV`` into the wall behind it, burying that wall's inner face.
-    """
-    (x0, y0, z0), (x1, y1, z1) = lo, hi
-    return g.union([
-        g.box_between((x0 - OV, y0, z0), (x0 + t, y1, z1)),
-        g.box_between((x1 - t, y0, z0), (x1 + OV, y1, z1)),
-        g.box_between((x0, y0, z0 - OV), (x1, y1, z0 + t)),
-        g.box_between((x0, y0, z1 - t), (x1, y1, z1 + OV)),
-        g.box_between((x0, y1 - t, z0), (x1, y1 + OV, z1)),
-    ])
-
-
 def _door_handle(kind: str, x: float, front: float, z0: float, z1: float,
                  size: float, reach: float) -> g.Shape:
     """A vertical pull at the door's free edge ``x``, standing in front of y = ``front``."""
@@ -81,7 +44,7 @@ def _controls(kind: str, lo, hi) -> g.Shape:
     """Hollow panel ``lo..hi`` over the bay front with a display and a keypad or two dials."""
     (x0, y, z0), (x1, _, z1) = lo, hi
     xc, w, h = (x0 + x1) / 2, x1 - x0, z1 - z0
-    parts = [_panel(lo, hi),
+    parts = [g.hollow_box(lo, hi),
              g.box_between((x0 + 0.15 * w, y - 0.0015, z1 - 0.25 * h),
                            (x1 - 0.15 * w, y + OV, z1 - 0.12 * h))]  # display
     if kind == "keypad":  # 4 rows of 3 keys, scaled to the panel so they clear the button
@@ -123,7 +86,7 @@ def build(rng: np.random.Generator):
         g.box_between((-w2, y0, foot_h), (-w2 + SHEET, d2, z_roof + OV)),
         g.box_between((-w2 + SHEET - OV, y0, foot_h), (xc + OV, d2 - SHEET + OV, foot_h + SHEET)),
         g.box_between((-w2 + SHEET - OV, d2 - SHEET, foot_h), (xc + OV, d2, z_roof + OV)),
-        _panel((xc, y0, foot_h), (w2, d2, z_roof + OV)),
+        g.hollow_box((xc, y0, foot_h), (w2, d2, z_roof + OV)),
         *(g.cylinder(0.012, (x, y, 0.0), (x, y, foot_h + OV))
           for x in (-w2 + 0.04, w2 - 0.04) for y in (y0 + 0.04, d2 - 0.04)),
         *(g.cylinder(0.004, (-w2 + 0.004, y0, z), (-w2 + 0.004, y0, z + 0.03))
@@ -134,13 +97,13 @@ def build(rng: np.random.Generator):
     floor = lo[2] + SHEET
     cx, cy = (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2
     tt_r = 0.5 * turntable_frac * min(hi[0] - lo[0], hi[1] - lo[1])
-    cavity = g.union([_liner(lo, hi, SHEET),
+    cavity = g.union([g.open_front_liner(lo, hi, SHEET),
                       g.cylinder(0.02, (cx, cy, floor - OV), (cx, cy, floor + 0.012))])
     turntable = g.cylinder(tt_r, (cx, cy, floor + 0.012 - OV), (cx, cy, floor + 0.018), sections=48)
 
     dx1 = xc - 0.002
     dz0, dz1 = foot_h, height
-    door = _panel((-w2, -d2, dz0), (dx1, y0 + OV, dz1))
+    door = g.hollow_box((-w2, -d2, dz0), (dx1, y0 + OV, dz1))
     wx = -w2 + 0.45 * (dx1 + w2)  # the window sits toward the hinge, away from the handle
     ww, wh, wz = window_w * (dx1 + w2), window_h * (dz1 - dz0), (dz0 + dz1) / 2
     window = g.box_between((wx - ww / 2, -d2 - 0.002, wz - wh / 2),

@@ -31,43 +31,6 @@ LINER = 0.002  # plastic inner liner
 GAP = 0.003  # clearance between neighbouring doors
 
 
-def _panel(lo, hi, sheet: float = SHEET) -> g.Shape:
-    """A box drawn as one closed surface but filled only by its six sheet walls.
-
-    Walls and doors are foam-filled sheet boxes; filled solid steel they would weigh
-    tonnes.  Boxes too thin to hollow come back solid.
-    """
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    solid = g.box_between(lo, hi)
-    if np.min(hi - lo) <= 4 * sheet:
-        return solid
-    pieces = []
-    for axis in range(3):
-        for end in (0, 1):
-            a, b = lo.copy(), hi.copy()
-            if end == 0:
-                b[axis] = lo[axis] + sheet
-            else:
-                a[axis] = hi[axis] - sheet
-            pieces.append(g.box_between(a, b).mesh)
-    return g.Shape(solid.mesh, tuple(pieces))
-
-
-def _liner(lo, hi, t: float) -> g.Shape:
-    """Five slabs lining the box ``lo..hi`` from inside, open at the front (-y).
-
-    Each slab reaches ``OV`` into the wall behind it, burying that wall's inner face.
-    """
-    (x0, y0, z0), (x1, y1, z1) = lo, hi
-    return g.union([
-        g.box_between((x0 - OV, y0, z0), (x0 + t, y1, z1)),
-        g.box_between((x1 - t, y0, z0), (x1 + OV, y1, z1)),
-        g.box_between((x0, y0, z0 - OV), (x1, y1, z0 + t)),
-        g.box_between((x0, y0, z1 - t), (x1, y1, z1 + OV)),
-        g.box_between((x0, y1 - t, z0), (x1, y1 + OV, z1)),
-    ])
-
-
 def _tray(lo, hi, t: float = 0.003) -> g.Shape:
     """Open-topped box ``lo..hi`` (a crisper drawer or a door bin) from five slabs."""
     (x0, y0, z0), (x1, y1, z1) = lo, hi
@@ -127,11 +90,11 @@ def build(rng: np.random.Generator):
     zb, zt = foot_h + base_h, height - wall  # inner floor and roof
     xi0, xi1 = -w2 + wall, w2 - wall
     body = [
-        _panel((-w2, y0, foot_h), (xi0, d2, height)),
-        _panel((xi1, y0, foot_h), (w2, d2, height)),
-        _panel((xi0 - OV, y0, zt), (xi1 + OV, d2, height)),
-        _panel((xi0 - OV, y0, foot_h), (xi1 + OV, d2, zb)),
-        _panel((xi0 - OV, yb, zb - OV), (xi1 + OV, d2, zt + OV)),
+        g.hollow_box((-w2, y0, foot_h), (xi0, d2, height)),
+        g.hollow_box((xi1, y0, foot_h), (w2, d2, height)),
+        g.hollow_box((xi0 - OV, y0, zt), (xi1 + OV, d2, height)),
+        g.hollow_box((xi0 - OV, y0, foot_h), (xi1 + OV, d2, zb)),
+        g.hollow_box((xi0 - OV, yb, zb - OV), (xi1 + OV, d2, zt + OV)),
         *(g.cylinder(0.02, (sx * (w2 - 0.05), y, 0.0), (sx * (w2 - 0.05), y, foot_h + OV))
           for sx in (-1, 1) for y in (y0 + 0.05, d2 - 0.06)),
     ]
@@ -139,7 +102,7 @@ def build(rng: np.random.Generator):
     sx = 1 if hinge_right else -1
     if layout == "side-by-side":
         xm = -w2 + (0.38 + 0.07 * split) * width
-        body.append(_panel((xm - mullion / 2, y0, zb - OV), (xm + mullion / 2, yb + OV, zt + OV)))
+        body.append(g.hollow_box((xm - mullion / 2, y0, zb - OV), (xm + mullion / 2, yb + OV, zt + OV)))
         left = ((xi0, y0, zb), (xm - mullion / 2, yb, zt), -w2, xm - GAP / 2, zb, height, -1)
         right = ((xm + mullion / 2, y0, zb), (xi1, yb, zt), xm + GAP / 2, w2, zb, height, 1)
         comps = [(*left, False), (*right, True)]  # freezer on the left
@@ -148,7 +111,7 @@ def build(rng: np.random.Generator):
     else:
         frac = (0.25 + 0.07 * split) if layout == "top-freezer" else (0.28 + 0.08 * split)
         zm = height - frac * height if layout == "top-freezer" else zb + frac * height
-        body.append(_panel((xi0 - OV, y0, zm - mullion / 2), (xi1 + OV, yb + OV, zm + mullion / 2)))
+        body.append(g.hollow_box((xi0 - OV, y0, zm - mullion / 2), (xi1 + OV, yb + OV, zm + mullion / 2)))
         lower = ((xi0, y0, zb), (xi1, yb, zm - mullion / 2), -w2, w2, zb, zm - GAP / 2, sx)
         upper = ((xi0, y0, zm + mullion / 2), (xi1, yb, zt), -w2, w2, zm + GAP / 2, height, sx)
         fresh_low = layout == "top-freezer"
@@ -156,7 +119,7 @@ def build(rng: np.random.Generator):
 
     liner, shelves, crisper, doors, handles, bins = [], [], [], [], [], []
     for k, (lo, hi, dx0, dx1, dz0, dz1, hinge, fresh) in enumerate(comps):
-        liner.append(_liner(lo, hi, LINER))
+        liner.append(g.open_front_liner(lo, hi, LINER))
         (cx0, _, cz0), (cx1, _, cz1) = lo, hi
         sx0, sx1 = cx0 + LINER - OV, cx1 - LINER + OV
         y_front = yb - shelf_depth * (yb - y0 - bin_depth - 0.01)
@@ -170,7 +133,7 @@ def build(rng: np.random.Generator):
             shelves.append(g.box_between((sx0, y_front, z), (sx1, yb - LINER + OV, z + 0.005)))
         # Door with its bins and handle, modelled closed, then swung about the hinge line.
         xh = dx0 if hinge < 0 else dx1
-        door = [_panel((dx0, -d2, dz0), (dx1, y0 + OV, dz1))]
+        door = [g.hollow_box((dx0, -d2, dz0), (dx1, y0 + OV, dz1))]
         bin_z = np.linspace(cz0 + 0.08, cz1 - 0.2, max(1, int((cz1 - cz0) / 0.35)))
         door_bins = [_tray((cx0 + 0.02, y0, z), (cx1 - 0.02, y0 + bin_depth, z + 0.08))
                      for z in bin_z]
