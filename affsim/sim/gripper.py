@@ -5,7 +5,8 @@ the hand along with a stiff but finite weld, so the hand still feels contact
 forces (it cannot tunnel through the table the way a kinematic mocap would).
 The two fingers slide along the hand's y axis, each driven by a position
 actuator whose force is clamped to ``finger_force``: squeezing harder than a
-real Franka hand (70 N) is impossible.
+real Franka hand (70 N) is impossible.  Closing targets a position past
+closed (``squeeze_target``), so a grasp squeezes at the force limit.
 
 The probe is a mocap body with a small sphere tip: it is moved kinematically
 along a ray and reports the first contact.
@@ -41,6 +42,12 @@ class GripperDynamics:
 
     finger_force: float = 40.0  # N, per finger, force limit
     finger_kp: float = 400.0  # N/m position gain
+    # Closing commands each finger this far past closed, so that it squeezes
+    # at finger_force whatever the object's width (a Franka hand's force-
+    # controlled grasp).  A target of 0 would give only kp * half-width:
+    # 1 N on a 5 mm headphone band, too little to carry it.  The grasp
+    # primitive ramps the target there over its closing time.
+    squeeze_target: float = -0.1  # m
     finger_damping: float = 20.0  # N s/m
     hand_mass: float = 0.7  # kg
     finger_mass: float = 0.05  # kg
@@ -117,7 +124,7 @@ def add_gripper(
             biastype=mujoco.mjtBias.mjBIAS_AFFINE,
             gainprm=[dyn.finger_kp] + [0] * 9,
             biasprm=[0, -dyn.finger_kp, 0] + [0] * 7,
-            ctrlrange=[0.0, gspec.max_opening / 2],
+            ctrlrange=[dyn.squeeze_target, gspec.max_opening / 2],
             forcerange=[-dyn.finger_force, dyn.finger_force],
             ctrllimited=True,
             forcelimited=True,

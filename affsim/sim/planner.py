@@ -74,7 +74,10 @@ class GraspPlannerConfig:
     depth_offsets: tuple[float, ...] = (0.0, -0.006, -0.01)
     approach_distance: float = 0.10  # palm box swept back this far: the path from the pre-grasp
     collision_margin: float = 0.001  # boxes are inflated by this against sensor noise
-    table_clearance: float = 0.003  # every hand corner stays this far above the table
+    # Every hand corner stays this far above the table.  Scissor rings are
+    # 6-9 mm tall and rounded: fingertips 3 mm up meet them above their widest
+    # line, and the squeeze then pushes them out downward.
+    table_clearance: float = 0.0015
     clearance_scale: float = 0.01  # clearance at which the clearance term saturates
     normal_k: int = 16  # neighbours for normal estimation when normals are not given
     k: int = 10  # candidates returned at most

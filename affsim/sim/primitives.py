@@ -2,7 +2,10 @@
 
 ``grasp`` moves the welded hand through pre-grasp -> approach -> close -> lift
 -> hold (-> shake), all simulated; the object is "lifted and held" only if it
-ends up off the table, between the fingers.  ``touch`` sweeps the probe's
+ends up off the table, between the fingers.  Closing ramps the fingers'
+target past closed, so they meet the object at a bounded speed and then
+squeeze at the force limit; an object still resting on the table after the
+lift (headphones hanging from the band) is lifted further, in steps.  ``touch`` sweeps the probe's
 sphere tip along a ray until its first contact.  Both watch for a physics
 blow-up (NaN, exploding velocity, deep penetration) and report it in the
 result rather than raising.
@@ -32,6 +35,13 @@ class GraspConfig:
     close_time: float = 0.5  # s
     lift_height: float = 0.10  # m
     lift_time: float = 1.0  # s
+    # Objects that hang below the fingers (headphones held by the band) can
+    # still rest on the table after lift_height: keep lifting in steps of
+    # lift_step while they do and the fingers hold them, up to max_lift_height,
+    # as a robot would that sees the object still down.
+    lift_step: float = 0.05  # m
+    lift_step_time: float = 0.5  # s per step
+    max_lift_height: float = 0.30  # m in all
     hold_time: float = 1.0  # s
     shake: bool = False  # shake after holding
     shake_time: float = 1.0  # s
@@ -166,11 +176,14 @@ class _Runner:
         self.log: dict[str, list] = {"time": [], "tcp": [], "object_pos": [], "object_quat": []}
         self.steps = 0
 
-    def run(self, n: int, mocap_path=None) -> bool:
+    def run(self, n: int, mocap_path=None, ctrl_path=None) -> bool:
+        """Step ``n`` times; the paths map progress u in (0, 1] to mocap position / finger target."""
         s = self.scene
         for k in range(n):
             if mocap_path is not None:
                 s.data.mocap_pos[s.hand_mocap] = mocap_path((k + 1) / n)
+            if ctrl_path is not None:
+                s.data.ctrl[s.actuators] = ctrl_path((k + 1) / n)
             mujoco.mj_step(s.model, s.data)
             self.steps += 1
             if self.steps % self.every == 0:
@@ -210,19 +223,27 @@ def grasp(scene: Scene, pose: GraspPose, cfg: GraspConfig = GraspConfig()) -> Gr
     contacts: tuple[Contact, ...] = ()
     if ok:
         phase = "close"
-        d.ctrl[scene.actuators] = 0.0
-        ok = run.run(steps(cfg.close_time))
+        # Ramp the fingers' target from open to past closed: they close at a
+        # bounded speed and the squeeze builds up after contact instead of
+        # slamming a light object out of the grasp at the force limit.
+        squeeze = scene.cfg.dynamics.squeeze_target
+        ok = run.run(steps(cfg.close_time), ctrl_path=lambda u: half + (squeeze - half) * u)
         contacts = finger_contacts(scene)
+    top = target + np.array([0.0, 0.0, cfg.lift_height])
     if ok:
         phase = "lift"
-        up = np.array([0.0, 0.0, cfg.lift_height])
-        ok = run.run(steps(cfg.lift_time), lambda u: target + (3 * u**2 - 2 * u**3) * up)
+        ok = run.run(steps(cfg.lift_time), _smooth_path(target, top))
+    while ok and top[2] - target[2] + cfg.lift_step <= cfg.max_lift_height + 1e-9:
+        if not _touches_table(scene) or {c.finger for c in finger_contacts(scene)} != {0, 1}:
+            break
+        higher = top + np.array([0.0, 0.0, cfg.lift_step])
+        ok = run.run(steps(cfg.lift_step_time), _smooth_path(top, higher))
+        top = higher
     if ok:
         phase = "hold"
         ok = run.run(steps(cfg.hold_time))
     if ok and cfg.shake:
         phase = "shake"
-        top = target + np.array([0.0, 0.0, cfg.lift_height])
         axis = pose.rotation[:, 0]
         ok = run.run(
             steps(cfg.shake_time),
@@ -306,6 +327,11 @@ def touch(
     p = scene.obj.parts[part]
     c = Contact(pos, part, p.name, tuple(sorted(p.affordances)), -1)
     return TouchResult(True, c, False, hi, blowup)
+
+
+def _smooth_path(a: np.ndarray, b: np.ndarray):
+    """u in [0, 1] -> a point from ``a`` to ``b`` with zero speed at both ends."""
+    return lambda u: a + (3 * u**2 - 2 * u**3) * (b - a)
 
 
 def _frame_z(z: np.ndarray) -> np.ndarray:

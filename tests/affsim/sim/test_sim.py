@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pickle
+from dataclasses import replace
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -126,3 +127,27 @@ def test_blowup_is_reported_not_raised() -> None:
         FAST,
     )
     assert res.blowup in ("velocity", "nan", "penetration") and not res.success
+
+
+def test_closing_squeezes_at_the_force_limit(mug_scene: Scene) -> None:
+    # A position target of "closed" would squeeze a 5 mm handle with only
+    # kp * 2.5 mm; the ramp past closed must reach the actuators' force limit.
+    res = grasp(mug_scene, handle_grasp(mug_scene), FAST)
+    assert res.success
+    d, limit = mug_scene.data, mug_scene.cfg.dynamics.finger_force
+    force = np.abs(d.actuator_force[mug_scene.actuators])
+    assert np.allclose(force, limit, rtol=0.02), (force, limit)
+
+
+def test_an_object_still_on_the_table_is_lifted_further(mug_scene: Scene) -> None:
+    # With no planned lift the mug stays on the table; the stepped extra lift
+    # (up to max_lift_height) must carry it off, and no extra lift must not.
+    start = mug_scene.state()
+    pose = handle_grasp(mug_scene)
+    none = replace(FAST, lift_height=0.0, max_lift_height=0.0)
+    stepped = replace(FAST, lift_height=0.0, max_lift_height=0.10)
+    low = grasp(mug_scene, pose, none)
+    mug_scene.set_state(start)
+    high = grasp(mug_scene, pose, stepped)
+    assert not low.lifted and low.held
+    assert high.success and high.lift_height > 0.03
