@@ -13,7 +13,10 @@ planner, and the best plan is executed once by the physics:
   (bar: >= 95% for every (category, affordance) pair).
 
 Episodes are pure functions of (category, affordance, seed), so the tables
-are reproducible; they run in worker processes in parallel.
+are reproducible; they run in worker processes in parallel.  A draw whose
+asked region is not visible at all (a closed appliance asked "contain") is
+replaced by another object of the same seed; the "redrawn" column counts
+those episodes.  Clouds have 4096 points (see ``CAMERAS``).
 """
 
 from __future__ import annotations
@@ -51,7 +54,9 @@ GRASP_PAIRS: dict[str, tuple[str, ...]] = {
     "Earphone": ("grasp",),
 }
 GRASP_BAR, TOUCH_BAR = 0.90, 0.95
-CAMERAS = CameraConfig(n_cameras=3, elevation=(25.0, 70.0))
+# 4096 points: at 2048 a 45 cm bag's 5-12 mm straps get too few points for
+# antipodal pairs (bag grasps planned in 33% of episodes instead of ~95%).
+CAMERAS = CameraConfig(n_cameras=3, elevation=(25.0, 70.0), n_points=4096)
 
 
 @dataclass(frozen=True)
@@ -62,22 +67,47 @@ class Episode:
     seed: int
 
 
-def _setup(ep: Episode) -> tuple[Scene, np.random.Generator, np.ndarray, object]:
-    obj = make_object(ep.category, ep.seed)
-    rng = np.random.default_rng(
-        [ep.seed, vocab.CATEGORY_INDEX[ep.category], vocab.AFFORDANCE_INDEX[ep.affordance]]
-    )
-    scene = Scene(obj)
-    scene.place_object(np.r_[rng.uniform(-0.05, 0.05, 2), 0.0], float(rng.uniform(0, 2 * np.pi)))
-    cloud = PointCloudSensor(CAMERAS).observe(scene, rng)
-    scores = cloud.labels[:, vocab.AFFORDANCE_INDEX[ep.affordance]].astype(np.float32)
-    return scene, rng, scores, cloud
+# An episode whose asked region shows fewer of the 4096 observed points than this (a
+# closed microwave asked "contain") tests nothing of the planner or the
+# physics: no policy can see where to act.  Such a draw is replaced by the
+# next object of the same episode seed, at most MAX_REDRAWS times, and the
+# count is reported.
+MIN_VISIBLE_POINTS = 20
+MAX_REDRAWS = 20
+REDRAW_STRIDE = 100_000  # object seed of redraw r: seed + r * REDRAW_STRIDE
+
+
+def _setup(ep: Episode) -> tuple[Scene, np.random.Generator, np.ndarray, object, int]:
+    """Scene, rng, ground-truth scores, cloud and the number of redraws of one episode."""
+    aff = vocab.AFFORDANCE_INDEX[ep.affordance]
+    for redraw in range(MAX_REDRAWS + 1):
+        obj = make_object(ep.category, ep.seed + redraw * REDRAW_STRIDE)
+        rng = np.random.default_rng(
+            [ep.seed, vocab.CATEGORY_INDEX[ep.category], aff, redraw]
+            if redraw
+            else [ep.seed, vocab.CATEGORY_INDEX[ep.category], aff]
+        )
+        scene = Scene(obj)
+        scene.place_object(
+            np.r_[rng.uniform(-0.05, 0.05, 2), 0.0], float(rng.uniform(0, 2 * np.pi))
+        )
+        cloud = PointCloudSensor(CAMERAS).observe(scene, rng)
+        scores = cloud.labels[:, aff].astype(np.float32)
+        if (scores >= 0.5).sum() >= MIN_VISIBLE_POINTS:
+            break
+    return scene, rng, scores, cloud, redraw
 
 
 def run_episode(ep: Episode) -> dict:
     """One oracle episode -> a JSON-able record."""
-    scene, rng, scores, cloud = _setup(ep)
-    rec = {"task": ep.task, "category": ep.category, "affordance": ep.affordance, "seed": ep.seed}
+    scene, rng, scores, cloud, redraws = _setup(ep)
+    rec = {
+        "task": ep.task,
+        "category": ep.category,
+        "affordance": ep.affordance,
+        "seed": ep.seed,
+        "redraws": redraws,
+    }
     if ep.task == "grasp":
         cands = plan_grasps(cloud.points, scores, rng=rng, viewpoints=cloud.camera_positions)
         if not cands:
@@ -129,11 +159,11 @@ def _table(records: list[dict], task: str, bar: float, by_affordance: bool) -> t
             key = (r["category"], r["affordance"]) if by_affordance else (r["category"],)
             groups[key].append(r)
     head = (
-        "| category | affordance | episodes | success | 95% CI | planned | physical only |"
+        "| category | affordance | episodes | success | 95% CI | planned | physical only | redrawn |"
         if by_affordance
-        else "| category | episodes | success | 95% CI | planned | lifted and held |"
+        else "| category | episodes | success | 95% CI | planned | lifted and held | redrawn |"
     )
-    lines = [head, "|" + "---|" * (7 if by_affordance else 6)]
+    lines = [head, "|" + "---|" * (8 if by_affordance else 7)]
     all_ok = True
     for key in sorted(groups):
         rs = groups[key]
@@ -143,13 +173,14 @@ def _table(records: list[dict], task: str, bar: float, by_affordance: bool) -> t
         all_ok &= ok
         planned = sum(r["planned"] for r in rs) / n
         phys = sum(r.get("lifted_and_held", r.get("hit", False)) for r in rs) / n
+        redrawn = sum(r.get("redraws", 0) > 0 for r in rs)
         name = " | ".join(key)
         if not by_affordance:
             affs = ", ".join(sorted({r["affordance"] for r in rs}))
             name = f"{key[0]} ({affs})"
         mark = "" if ok else " **below bar**"
         lines.append(
-            f"| {name} | {n} | {k / n:.0%}{mark} | {lo:.0%}-{hi:.0%} | {planned:.0%} | {phys:.0%} |"
+            f"| {name} | {n} | {k / n:.0%}{mark} | {lo:.0%}-{hi:.0%} | {planned:.0%} | {phys:.0%} | {redrawn} |"
         )
     return "\n".join(lines), all_ok
 

@@ -26,6 +26,9 @@ class GripperSpec:
         finger_thickness: finger size along the closing axis.
         finger_width: finger size along x.
         pad_length: contact pad size along z, at the fingertip.
+        pad_thickness: how far the pad stands proud of the finger's inner
+            face: above the pad the finger is set back by this, so a wall
+            pinched below a flared rim is touched by the pads only.
         palm_size: (x, y, z) full size of the palm box behind the fingers.
         probe_radius: radius of the touch probe's tip sphere.
     """
@@ -35,12 +38,17 @@ class GripperSpec:
     finger_thickness: float = 0.012
     finger_width: float = 0.02
     pad_length: float = 0.022
+    pad_thickness: float = 0.004
     palm_size: tuple[float, float, float] = (0.05, 0.2, 0.06)
     probe_radius: float = 0.004
 
     def __post_init__(self) -> None:
         if not 0 < self.max_opening < self.palm_size[1]:
             raise ValueError(f"max_opening must be in (0, palm width), got {self.max_opening}")
+        if not 0 < self.pad_thickness < self.finger_thickness:
+            raise ValueError(
+                f"pad_thickness must be in (0, finger_thickness={self.finger_thickness}), got {self.pad_thickness}"
+            )
 
     @property
     def pad_center_z(self) -> float:
@@ -51,6 +59,11 @@ class GripperSpec:
     def fingertip_z(self) -> float:
         """z of the fingertips (beyond the TCP along the approach)."""
         return self.pad_length / 2
+
+    @property
+    def pad_base_z(self) -> float:
+        """z where the pad ends toward the palm; from there back the finger is set back."""
+        return self.fingertip_z - self.pad_length
 
     @property
     def palm_face_z(self) -> float:

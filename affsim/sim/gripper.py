@@ -91,11 +91,14 @@ def add_gripper(
             damping=dyn.finger_damping,
             armature=0.01,
         )
+        # The link is the finger behind the pad, set back by pad_thickness from
+        # the pad's face over its whole length.
+        link_t = gspec.finger_thickness - gspec.pad_thickness
         f.add_geom(
             name=f"{body}/link",
             type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[gspec.finger_width / 2, gspec.finger_thickness / 2, half_len],
-            pos=[0, sign * gspec.finger_thickness / 2, finger_z],
+            size=[gspec.finger_width / 2, link_t / 2, half_len],
+            pos=[0, sign * (gspec.pad_thickness + link_t / 2), finger_z],
             mass=dyn.finger_mass,
             rgba=[0.3, 0.3, 0.32, 1],
             friction=list(physics.pad_friction),
@@ -103,12 +106,12 @@ def add_gripper(
             solref=list(physics.contact_solref),
             solimp=list(physics.contact_solimp),
         )
-        # The pad is the inner face at the fingertip: thin, high friction.
+        # The pad: the proud inner face at the fingertip, high friction.
         f.add_geom(
             name=pad,
             type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[gspec.finger_width / 2, 0.001, gspec.pad_length / 2],
-            pos=[0, sign * 0.001, gspec.pad_center_z],
+            size=[gspec.finger_width / 2, gspec.pad_thickness / 2, gspec.pad_length / 2],
+            pos=[0, sign * gspec.pad_thickness / 2, gspec.pad_center_z],
             mass=0.001,
             rgba=[0.1, 0.1, 0.1, 1],
             friction=list(physics.pad_friction),

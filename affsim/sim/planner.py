@@ -64,10 +64,14 @@ class GraspPlannerConfig:
     virtual_gap: float = 0.006  # a larger jump in depth ends the visible part
     virtual_roundness: float = 0.25  # max interquartile spread / median of the fitted radii
     virtual_inflation: float = 1.2  # the guessed thickness is scaled by this for safety
-    min_pair_distance: float = 0.005  # thinner pairs are noise or one surface
-    max_pair_margin: float = 0.01  # pair distance <= max_opening - this
+    # Thinner pairs are noise or one surface; a mug's or bowl's 3 mm wall is not.
+    min_pair_distance: float = 0.0025
+    max_pair_margin: float = 0.005  # pair distance <= max_opening - this (a 7.4 cm bottle fits)
+    virtual_margin: float = 0.01  # the same for a guessed (virtual) pair: its far side is unseen
     opening_margin: float = 0.015  # opening = pair distance + this (clamped to max_opening)
-    max_checks: int = 2048  # poses collision-checked at most (best first), bounds the run time
+    # Poses collision-checked at most (best first), bounds the run time; top-down
+    # approaches to a bottle's body rank high and all collide, so allow many.
+    max_checks: int = 8192
     n_approaches: int = 8  # evenly spaced approach directions per pair, besides the special ones
     # TCP shifts along the approach; -0.01 puts the contacts 1 mm from the fingertips,
     # which flat objects lying on the table (scissors, a knife) need.
@@ -86,7 +90,9 @@ class GraspPlannerConfig:
     nms_distance: float = 0.01  # returned candidates differ by this TCP distance ...
     nms_angle_deg: float = 20.0  # ... or this approach angle
     # Ranking weights; each term is in [0, 1] and quality is their weighted mean.
-    w_region: float = 2.0  # score of what the fingers touch first (the worse finger)
+    # Score of what the fingers touch first (the worse finger); it outweighs the
+    # rest because one contact off the region fails the grasp.
+    w_region: float = 4.0
     w_antipodal: float = 1.0  # 1: normals along the closing axis, 0: at the cone's edge
     w_above: float = 0.5  # 1: straight down, 0.5: horizontal, 0: from below
     w_centroid: float = 0.5  # TCP near the region's centroid
@@ -107,9 +113,17 @@ class GraspPlannerConfig:
         check_positive(self, "min_region_points", "n_samples", "line_radius", "min_pair_distance")
         check_positive(self, "max_checks", "n_approaches", "clearance_scale", "normal_k", "k")
         check_positive(self, "pool", "contact_depth")
-        if self.max_pair_margin < 0 or self.opening_margin < 0 or self.approach_distance < 0:
+        if (
+            min(
+                self.max_pair_margin,
+                self.virtual_margin,
+                self.opening_margin,
+                self.approach_distance,
+            )
+            < 0
+        ):
             raise ValueError(
-                f"margins must be >= 0, got max_pair_margin={self.max_pair_margin!r}, opening_margin={self.opening_margin!r}, approach_distance={self.approach_distance!r}"
+                f"margins must be >= 0, got max_pair_margin={self.max_pair_margin!r}, virtual_margin={self.virtual_margin!r}, opening_margin={self.opening_margin!r}, approach_distance={self.approach_distance!r}"
             )
         if not self.depth_offsets:
             raise ValueError(f"depth_offsets must not be empty, got {self.depth_offsets!r}")
@@ -163,6 +177,7 @@ def _antipodal_pairs(p, n, seeds, in_region, cfg, max_distance, chunk=64):
         virtual partner, whose normal is unknown).
     """
     cos_f = np.cos(np.deg2rad(cfg.friction_deg))
+    virtual_max = max_distance + cfg.max_pair_margin - cfg.virtual_margin
     out_i, out_j, out_q = [], [], []
     for start in range(0, len(seeds), chunk):
         si = seeds[start : start + chunk]
@@ -196,12 +211,12 @@ def _antipodal_pairs(p, n, seeds, in_region, cfg, max_distance, chunk=64):
                 n[si[r]],
                 cfg.line_radius,
                 cfg.virtual_gap,
-                max_distance / 2,
+                virtual_max / 2,
                 cfg.virtual_roundness,
             )
             # Err wide: too narrow an opening drives the far finger into the unseen side.
             thickness = 2.0 * radius * cfg.virtual_inflation
-            if cfg.min_pair_distance <= thickness <= max_distance:
+            if cfg.min_pair_distance <= thickness <= virtual_max:
                 out_i.append(si[r : r + 1])
                 out_j.append(np.array([-1]))
                 out_q.append((p[si[r]] - thickness * n[si[r]])[None])
@@ -304,16 +319,18 @@ def _pad_scores(p, s, tcp, rot, width, spec, delta):
 
     Closing, a finger meets the points between the fingers that lie farthest
     out on its side, over its whole length (a bottle's lip above its neck, a
-    mug's rim above its wall); those within ``delta`` of the farthest are its
-    contacts.
+    mug's rim above its wall); behind the pad the finger is set back by
+    ``spec.pad_thickness``, so a point there must lie that much farther out.
+    Those within ``delta`` of the farthest are its contacts.
     """
     loc = _hand_frame(p, tcp, rot)
     x, y, z = loc[..., 0], loc[..., 1], loc[..., 2]
     inside = (np.abs(x) <= spec.finger_width / 2) & (np.abs(y) < width[:, None] / 2)
     inside &= (z >= spec.palm_face_z) & (z <= spec.fingertip_z)
+    set_back = np.where(z < spec.pad_base_z, spec.pad_thickness, 0.0)
     out = np.full((len(tcp), 2), np.nan)
     for side, sign in enumerate((1.0, -1.0)):
-        reach = np.where(inside & (sign * y > 0), sign * y, -np.inf)
+        reach = np.where(inside & (sign * y > 0), sign * y - set_back, -np.inf)
         first = reach >= reach.max(axis=1, keepdims=True) - delta
         first &= np.isfinite(reach)
         count = first.sum(axis=1)
