@@ -291,3 +291,28 @@ def test_configs_quote_the_bad_value() -> None:
         TouchPlannerConfig(los_margin=-1)
     with pytest.raises(dataclasses.FrozenInstanceError):
         GraspPlannerConfig().k = 3  # type: ignore[misc]
+
+
+def test_config_margins_and_pad_thickness_are_checked() -> None:
+    with pytest.raises(ValueError, match="virtual_margin"):
+        GraspPlannerConfig(virtual_margin=-0.01)
+    with pytest.raises(ValueError, match="pad_thickness"):
+        GripperSpec(pad_thickness=0.02)
+
+
+@pytest.mark.parametrize(("rim_y", "rim_touched"), [(0.0125, False), (0.016, True)])
+def test_pads_set_back_the_finger_above_them(rim_y: float, rim_touched: bool) -> None:
+    # A region wall at the pads (|y| = 1 cm) under a non-region rim behind the
+    # pads: the finger above the pads is set back 4 mm, so a rim 2.5 mm proud
+    # is not touched first and one 6 mm proud is.
+    from affsim.sim.planner import _pad_scores
+
+    z_pad = np.linspace(-0.009, 0.009, 7)
+    wall = np.array([[0.0, sy * 0.01, z] for sy in (1.0, -1.0) for z in z_pad])
+    rim = np.array([[0.0, rim_y, -0.02], [0.0, rim_y, -0.025]])
+    pts = np.concatenate([wall, rim])
+    scores = np.r_[np.ones(len(wall)), np.zeros(len(rim))]
+    tcp, rot, width = np.zeros((1, 3)), np.eye(3)[None], np.array([0.04])
+    pads = _pad_scores(pts, scores, tcp, rot, width, SPEC, 0.001)  # contacts within 1 mm
+    assert pads[0, 1] == 1.0  # the -y side has no rim
+    assert (pads[0, 0] < 1.0) == rim_touched, pads
