@@ -314,8 +314,9 @@ def _clearance(p, tcp, rot, boxes, width, spec):
     return np.where(between, np.inf, dist).min(axis=1)
 
 
-def _pad_scores(p, s, tcp, rot, width, spec, delta):
-    """(K, 2) mean score of what each finger will touch first; NaN where it touches nothing seen.
+def _pad_scores(p, s, tcp, rot, width, spec, delta, threshold=0.5):
+    """What each finger will touch first: (K, 2) mean score (NaN where it
+    touches nothing seen) and (K, 2) whether any of it scores below ``threshold``.
 
     Closing, a finger meets the points between the fingers that lie farthest
     out on its side, over its whole length (a bottle's lip above its neck, a
@@ -329,6 +330,7 @@ def _pad_scores(p, s, tcp, rot, width, spec, delta):
     inside &= (z >= spec.palm_face_z) & (z <= spec.fingertip_z)
     set_back = np.where(z < spec.pad_base_z, spec.pad_thickness, 0.0)
     out = np.full((len(tcp), 2), np.nan)
+    off = np.zeros((len(tcp), 2), dtype=bool)
     for side, sign in enumerate((1.0, -1.0)):
         reach = np.where(inside & (sign * y > 0), sign * y - set_back, -np.inf)
         first = reach >= reach.max(axis=1, keepdims=True) - delta
@@ -336,7 +338,8 @@ def _pad_scores(p, s, tcp, rot, width, spec, delta):
         count = first.sum(axis=1)
         total = (first * s[None]).sum(axis=1)
         out[:, side] = np.where(count > 0, total / np.maximum(count, 1), np.nan)
-    return out
+        off[:, side] = (first & (s[None] < threshold)).any(axis=1)
+    return out, off
 
 
 def _box_corners(boxes: np.ndarray) -> np.ndarray:
@@ -372,7 +375,8 @@ def plan_grasps(
             view direction to the approaches), or ``None``.
 
     Returns:
-        At most ``config.k`` collision-free candidates, best first; empty when
+        At most ``config.k`` collision-free candidates, best first (those whose
+        fingers are predicted to touch only region points before the rest); empty when
         no antipodal pair fits the gripper.
     """
     p, s, n, vps = prepare_cloud(points, scores, rng, normals, viewpoints, config.normal_k)
@@ -442,14 +446,18 @@ def plan_grasps(
     terms = {t: v[pool] for t, v in terms.items()}
     # What the fingers will really touch decides "in the region": the worse side
     # counts, and a side that touches nothing observed keeps its seed contact's score.
-    pads = _pad_scores(p, s, tcp, rot, width, spec, config.contact_depth)
-    terms["region"] = np.nanmin(np.where(np.isnan(pads), terms["region"][:, None], pads), axis=1)
+    pads, off = _pad_scores(p, s, tcp, rot, width, spec, config.contact_depth, config.threshold)
+    seed_region = terms["region"][:, None]
+    terms["region"] = np.nanmin(np.where(np.isnan(pads), seed_region, pads), axis=1)
+    # One contact off the region fails a grasp: poses whose fingers are
+    # predicted to touch region points only come first, best quality first.
+    pure = np.where(np.isnan(pads), seed_region >= config.threshold, ~off).all(axis=1)
     clear = _clearance(p, tcp, rot, boxes[pool], width, spec)
     terms["clearance"] = np.minimum(clear, config.clearance_scale) / config.clearance_scale
     quality = sum(weights[t] * terms[t] for t in GRASP_TERMS) / total
     cos_nms = np.cos(np.deg2rad(config.nms_angle_deg))
     chosen: list[int] = []
-    for c in np.argsort(-quality, kind="stable"):
+    for c in np.lexsort((-quality, ~pure)):
         if all(
             np.linalg.norm(tcp[c] - tcp[o]) > config.nms_distance
             or rot[c, :, 2] @ rot[o, :, 2] < cos_nms

@@ -313,6 +313,22 @@ def test_pads_set_back_the_finger_above_them(rim_y: float, rim_touched: bool) ->
     pts = np.concatenate([wall, rim])
     scores = np.r_[np.ones(len(wall)), np.zeros(len(rim))]
     tcp, rot, width = np.zeros((1, 3)), np.eye(3)[None], np.array([0.04])
-    pads = _pad_scores(pts, scores, tcp, rot, width, SPEC, 0.001)  # contacts within 1 mm
+    pads, off = _pad_scores(pts, scores, tcp, rot, width, SPEC, 0.001)  # contacts within 1 mm
     assert pads[0, 1] == 1.0  # the -y side has no rim
-    assert (pads[0, 0] < 1.0) == rim_touched, pads
+    assert (pads[0, 0] < 1.0) == rim_touched == off[0, 0], (pads, off)
+    assert not off[0, 1]
+
+
+def test_grasps_predicted_to_touch_only_the_region_come_first(mug) -> None:
+    # Wall pinches of the mug's body often also touch its rim (not
+    # wrap_grasp); one such contact fails a grasp, so whatever their quality
+    # they must rank after every grasp whose fingers touch body points only.
+    full, _ = mug
+    mask = full.mask("wrap_grasp").astype(np.float32)
+    many = GraspPlannerConfig(k=128, nms_distance=0.0)
+    grasps = plan_grasps(full.xyz, mask, rng=np.random.default_rng(0), config=many)
+    pure = [g.terms["region"] == 1.0 for g in grasps]
+    assert any(pure) and not all(pure), pure  # both kinds are on offer
+    assert pure == sorted(pure, reverse=True), pure
+    by_quality = [g.terms["region"] == 1.0 for g in sorted(grasps, key=lambda g: -g.quality)]
+    assert by_quality != sorted(by_quality, reverse=True)  # quality alone would mix them
