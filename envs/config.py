@@ -70,7 +70,9 @@ class EnvConfig:
     objects_per_split: int = 1000  # objects per category in the split: seeds offset + 0..n-1
     instruction_split: str = "train"  # "train", "closed", "paraphrase" or "open"
     style: str = "both"  # instruction style: "template", "reasoning" or "both"
-    n_points: int = 2048  # points per observation (fixed N)
+    # Points per observation (fixed N).  The oracle is validated at 4096
+    # (benchmarks/oracle.py): at 2048 a bag's straps are too sparse to plan on.
+    n_points: int = 4096
     n_cameras: int = 3  # sensor views fused per observation
     camera_width: int = 320  # sensor image size, pixels (also the rgb/depth observation)
     camera_height: int = 240

@@ -1,0 +1,22 @@
+"""The oracle benchmark's episodes: one real grasp and the redraw of hidden regions."""
+
+from __future__ import annotations
+
+from affsim.objects import make_object
+from benchmarks.oracle import MIN_VISIBLE_POINTS, REDRAW_STRIDE, Episode, _setup, run_episode
+
+
+def test_an_oracle_knife_grasp_lifts_by_the_handle() -> None:
+    rec = run_episode(Episode("grasp", "Knife", "grasp", 0))
+    assert rec["planned"] and rec["lifted_and_held"] and rec["success"]
+    assert rec["in_region"] == 1.0 and rec["redraws"] == 0 and rec["blowup"] == ""
+
+
+def test_a_closed_dishwasher_asked_contain_is_redrawn() -> None:
+    # Seed 6's dishwasher has its door shut: its tub ("contain") is hidden, so
+    # the episode takes the next object of that seed, whose tub shows.
+    assert "closed" in make_object("Dishwasher", 6).params["variant"]
+    scene, _, scores, cloud, redraws = _setup(Episode("touch", "Dishwasher", "contain", 6))
+    assert redraws == 1
+    assert scene.obj.seed == 6 + REDRAW_STRIDE
+    assert (scores >= 0.5).sum() >= MIN_VISIBLE_POINTS and len(cloud.points) == 4096
