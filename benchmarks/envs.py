@@ -32,6 +32,9 @@ import numpy as np
 
 import envs
 from benchmarks.results import update_section
+from envs.config import EnvConfig
+
+_DEFAULTS = EnvConfig()
 
 ENV_IDS = ("affsim/Touch-v0", "affsim/Grasp-v0")
 SETTINGS: dict[str, dict[str, Any]] = {
@@ -104,8 +107,8 @@ def main() -> None:
     ]
     lines += [f"| {e} | {n} | {o:.2f} | {v:.2f} | {r:.2f}x |" for e, n, o, v, r in rows]
     body = (
-        f"One episode = reset(seed=i) + one step with a random action from default_rng(i), the same episodes in both modes; default kwargs (2048 points, "
-        f"3 cameras, all categories of the task); {a.episodes} timed episodes per cell after "
+        f"One episode = reset(seed=i) + one step with a random action from default_rng(i), the same episodes in both modes; default kwargs ({_DEFAULTS.n_points} points, "
+        f"{_DEFAULTS.n_cameras} cameras, all categories of the task); {a.episodes} timed episodes per cell after "
         f"warm-up; 'cached objects' is Mugs with `objects_per_split=4`, all cached. "
         "Measured on an otherwise idle machine (rendering is software EGL on the same "
         "2 cores, so load from other processes lowers the ratio).\n\n" + "\n".join(lines)
