@@ -38,8 +38,9 @@ from affsim.sim.planner import plan_grasps, plan_touch
 from affsim.sim.primitives import grasp, touch
 from affsim.sim.scene import Scene
 from affsim.sim.scoring import score_grasp, score_touch, wilson_interval
-from affsim.sim.sensors import CameraConfig, PointCloudSensor
+from affsim.sim.sensors import PointCloudSensor
 from benchmarks.results import update_section
+from envs.config import EnvConfig
 
 # The liftable categories and their grasp-type affordances.
 GRASP_PAIRS: dict[str, tuple[str, ...]] = {
@@ -54,9 +55,10 @@ GRASP_PAIRS: dict[str, tuple[str, ...]] = {
     "Earphone": ("grasp",),
 }
 GRASP_BAR, TOUCH_BAR = 0.90, 0.95
-# 4096 points: at 2048 a 45 cm bag's 5-12 mm straps get too few points for
-# antipodal pairs (bag grasps planned in 33% of episodes instead of ~95%).
-CAMERAS = CameraConfig(n_cameras=3, elevation=(25.0, 70.0), n_points=4096)
+# The envs' default sensor (3 cameras at 25-70 degrees, 4096 points), so the
+# oracle validates what Grasp-v0 and Touch-v0 observe.  At 2048 points a 45 cm
+# bag's 5-12 mm straps got too few points for antipodal pairs.
+CAMERAS = EnvConfig().camera_config()
 
 
 @dataclass(frozen=True)

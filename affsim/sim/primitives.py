@@ -5,8 +5,8 @@
 ends up off the table, between the fingers.  Closing ramps the fingers'
 target past closed, so they meet the object at a bounded speed and then
 squeeze at the force limit; an object still resting on the table after the
-lift (headphones hanging from the band) is lifted further, in steps.  ``touch`` sweeps the probe's
-sphere tip along a ray until its first contact.  Both watch for a physics
+lift (headphones hanging from the band) is lifted further, in steps.
+``touch`` sweeps the probe's sphere tip along a ray until its first contact.  Both watch for a physics
 blow-up (NaN, exploding velocity, deep penetration) and report it in the
 result rather than raising.
 """
