@@ -8,22 +8,25 @@ Mass, centre of mass and inertia are set explicitly from the object's
 materials.  The table top is the plane z = 0 of the world, which is also the
 object frame's resting plane.
 
-Compiled models are cached per object (by content), so a new episode with the
-same object only resets the state.  A Scene pickles: the MuJoCo model is
-rebuilt on unpickling and renderers are created lazily by the sensors.
+Compiled models are cached by a digest of everything they are built from (the
+object's meshes, pieces, mass properties and name, and the SceneConfig), so a
+new episode with the same object only resets the state.  A Scene pickles: the
+MuJoCo model is rebuilt on unpickling and renderers are created lazily by the
+sensors.
 """
 
 from __future__ import annotations
 
-import hashlib
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
+import trimesh
 
 from affsim.objects.labeled import LabeledObject
 from affsim.sim import gripper as grip
+from affsim.sim.digest import digest
 from affsim.sim.grasp_pose import GripperSpec
 from affsim.sim.physics import PhysicsConfig
 
@@ -43,23 +46,87 @@ class SceneConfig:
     settle_time: float = 0.3  # s simulated after placing the object
 
 
-def _object_key(obj: LabeledObject) -> str:
-    h = hashlib.sha256(obj.category.encode())
-    for p in obj.parts:
-        h.update(p.name.encode())
-        for q in p.pieces:
-            h.update(np.ascontiguousarray(q.vertices, dtype=np.float64).tobytes())
-    return h.hexdigest()
+@dataclass(frozen=True, eq=False)
+class MeshInput:
+    """One mesh as it goes into the spec.
+
+    Attributes:
+        name: mesh and geom name.
+        vertices: (v, 3) float64, object frame, metres.
+        faces: (f, 3) int64 vertex indices.
+    """
+
+    name: str
+    vertices: np.ndarray
+    faces: np.ndarray
 
 
-def _add_object(spec: mujoco.MjSpec, obj: LabeledObject, cfg: SceneConfig) -> None:
+@dataclass(frozen=True, eq=False)
+class ObjectInputs:
+    """Everything of an object that reaches its compiled model, and nothing else.
+
+    The builder reads the object only through this snapshot, and the model
+    cache keys on its digest, so a value cannot reach the model without
+    reaching the key (a field added here is in the key automatically).
+
+    Attributes:
+        model_name: the MjSpec's model name.
+        mass: kg.
+        com: (3,) centre of mass in the object frame, metres.
+        inertia: (3, 3) inertia about the centre of mass, kg m^2.
+        pieces: convex collision meshes, named ``object/{part}/{k}``.
+        visuals: visual meshes, named ``object/visual/{part}``.
+    """
+
+    model_name: str
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+    pieces: tuple[MeshInput, ...]
+    visuals: tuple[MeshInput, ...]
+
+
+def _mesh_input(name: str, mesh: trimesh.Trimesh) -> MeshInput:
+    vertices = np.array(mesh.vertices, dtype=np.float64)
+    faces = np.array(mesh.faces, dtype=np.int64)
+    # Read-only copies: the key and the build see the same values even if the
+    # caller edits the object's meshes in place afterwards.
+    vertices.flags.writeable = faces.flags.writeable = False
+    return MeshInput(name, vertices, faces)
+
+
+def object_inputs(obj: LabeledObject) -> ObjectInputs:
+    """The snapshot of ``obj`` that :func:`build_spec` turns into the scene's object."""
     mp = obj.mass_properties
+    com = np.array(mp.com, dtype=np.float64)
+    inertia = np.array(mp.inertia, dtype=np.float64)
+    com.flags.writeable = inertia.flags.writeable = False
+    return ObjectInputs(
+        model_name=f"affsim_{obj.category}_{obj.seed}",
+        mass=float(mp.mass),
+        com=com,
+        inertia=inertia,
+        pieces=tuple(
+            _mesh_input(f"{OBJECT}/{part.name}/{k}", piece)
+            for part in obj.parts
+            for k, piece in enumerate(part.pieces)
+        ),
+        visuals=tuple(_mesh_input(f"{OBJECT}/visual/{part.name}", part.mesh) for part in obj.parts),
+    )
+
+
+def model_key(inputs: ObjectInputs, cfg: SceneConfig) -> str:
+    """Stable digest of everything a compiled scene model is built from."""
+    return digest((inputs, cfg))
+
+
+def _add_object(spec: mujoco.MjSpec, obj: ObjectInputs, cfg: SceneConfig) -> None:
     body = spec.worldbody.add_body(name=OBJECT, pos=[0, 0, 0])
     body.add_freejoint(name=f"{OBJECT}/free")
     body.explicitinertial = True
-    body.mass = float(mp.mass)
-    body.ipos = [float(x) for x in mp.com]
-    inertia = mp.inertia
+    body.mass = obj.mass
+    body.ipos = [float(x) for x in obj.com]
+    inertia = obj.inertia
     body.fullinertia = [
         inertia[0, 0],
         inertia[1, 1],
@@ -69,36 +136,34 @@ def _add_object(spec: mujoco.MjSpec, obj: LabeledObject, cfg: SceneConfig) -> No
         inertia[1, 2],
     ]
     phys = cfg.physics
-    for part in obj.parts:
-        for k, piece in enumerate(part.pieces):
-            mesh = f"{OBJECT}/{part.name}/{k}"
-            spec.add_mesh(
-                name=mesh,
-                uservert=piece.vertices.reshape(-1).tolist(),
-                userface=piece.faces.reshape(-1).tolist(),
-            )
-            body.add_geom(
-                name=mesh,
-                type=mujoco.mjtGeom.mjGEOM_MESH,
-                meshname=mesh,
-                group=3,
-                friction=list(phys.object_friction),
-                condim=phys.condim,
-                solref=list(phys.contact_solref),
-                solimp=list(phys.contact_solimp),
-                rgba=[0.5, 0.5, 0.8, 0.5],
-            )
-        vis = f"{OBJECT}/visual/{part.name}"
+    for piece in obj.pieces:
         spec.add_mesh(
-            name=vis,
-            uservert=part.mesh.vertices.reshape(-1).tolist(),
-            userface=part.mesh.faces.reshape(-1).tolist(),
+            name=piece.name,
+            uservert=piece.vertices.reshape(-1).tolist(),
+            userface=piece.faces.reshape(-1).tolist(),
+        )
+        body.add_geom(
+            name=piece.name,
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=piece.name,
+            group=3,
+            friction=list(phys.object_friction),
+            condim=phys.condim,
+            solref=list(phys.contact_solref),
+            solimp=list(phys.contact_solimp),
+            rgba=[0.5, 0.5, 0.8, 0.5],
+        )
+    for vis in obj.visuals:
+        spec.add_mesh(
+            name=vis.name,
+            uservert=vis.vertices.reshape(-1).tolist(),
+            userface=vis.faces.reshape(-1).tolist(),
             inertia=mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL,
         )
         body.add_geom(
-            name=vis,
+            name=vis.name,
             type=mujoco.mjtGeom.mjGEOM_MESH,
-            meshname=vis,
+            meshname=vis.name,
             contype=0,
             conaffinity=0,
             group=1,
@@ -108,8 +173,14 @@ def _add_object(spec: mujoco.MjSpec, obj: LabeledObject, cfg: SceneConfig) -> No
 
 def build_spec(obj: LabeledObject, cfg: SceneConfig = SceneConfig()) -> mujoco.MjSpec:
     """The MjSpec of a scene around ``obj`` (uncompiled, for inspection or editing)."""
+    return _build_spec(object_inputs(obj), cfg)
+
+
+def _build_spec(obj: ObjectInputs, cfg: SceneConfig) -> mujoco.MjSpec:
+    # Reads nothing but ``obj`` and ``cfg`` (and module constants): both are
+    # in the model cache's key.
     spec = mujoco.MjSpec()
-    spec.modelname = f"affsim_{obj.category}_{obj.seed}"
+    spec.modelname = obj.model_name
     # "auto": bodies with an explicit inertial (the object: mass from its
     # materials) keep it; the gripper's come from its geoms' masses.
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_AUTO
@@ -137,20 +208,23 @@ def build_spec(obj: LabeledObject, cfg: SceneConfig = SceneConfig()) -> mujoco.M
     return spec
 
 
-_MODEL_CACHE: OrderedDict[tuple[str, SceneConfig], mujoco.MjModel] = OrderedDict()
+_MODEL_CACHE: OrderedDict[str, mujoco.MjModel] = OrderedDict()
 MODEL_CACHE_SIZE = 32
 
 
 def compile_model(obj: LabeledObject, cfg: SceneConfig = SceneConfig()) -> mujoco.MjModel:
-    """The compiled model for ``obj``, cached by the object's content and ``cfg``.
+    """The compiled model for ``obj``, cached by everything it is built from.
 
-    Two LabeledObjects with the same geometry (the same category and seed)
-    share one model; scenes never write to it except camera poses.
+    The key is :func:`model_key`: the object's geometry, convex pieces, mass,
+    centre of mass, inertia (so its materials) and model name, and every field
+    of ``cfg``.  Two LabeledObjects equal in all of these share one model;
+    scenes never write to it except camera poses.
     """
-    key = (_object_key(obj), cfg)
+    inputs = object_inputs(obj)
+    key = model_key(inputs, cfg)
     model = _MODEL_CACHE.get(key)
     if model is None:
-        model = _MODEL_CACHE[key] = build_spec(obj, cfg).compile()
+        model = _MODEL_CACHE[key] = _build_spec(inputs, cfg).compile()
         if len(_MODEL_CACHE) > MODEL_CACHE_SIZE:
             _MODEL_CACHE.popitem(last=False)
     else:
