@@ -1,38 +1,94 @@
 """Affordance segmentation metrics: pure numpy, no torch.
 
-Three families, each as its papers define it:
+Every metric follows a released evaluator, named beside it below; where affsim
+has to depart from one (a case the original cannot meet), the departure is
+stated.  Sources (repository, path):
 
-* **Binary, class level** (3D-AffordanceLLM, "class-level"): over the 18
-  affordances of :data:`affsim.vocab.AFFORDANCES` (there is no "none" /
-  background class: a point that is not in the asked region is simply a
-  negative).  For each class ``c``, the points of *all* samples that ask for
-  ``c`` are pooled: ``IoU_c = TP_c / (TP_c + FP_c + FN_c)``.
-  ``mIoU^c`` is the mean of ``IoU_c`` over the classes that have at least one
-  sample; a class with no sample is excluded from every mean and reported as
-  NaN (``None`` in JSON) in the per-class table.  ``Acc^c = sum_c TP_c /
-  sum_c GT_c`` (pooled over classes), ``mAcc^c = mean_c TP_c / GT_c``.
-* **Binary, instance level** (3D-AffordanceLLM, "instance-level"): one value
-  per sample, then the plain mean over samples: ``mIoU^i``, ``mAcc^i`` (mean
-  ``TP / GT``), ``mPrec^i`` (``TP / (TP + FP)``; an empty prediction has
-  precision 0), ``mRec^i`` (``TP / (TP + FN)``), ``mAP50^i`` (the share of
-  samples whose IoU is > 0.5).  An empty prediction has IoU 0 (against a
-  non-empty region).  As defined, ``mAcc^i`` and ``mRec^i`` are the same
-  number (``TP + FN = GT``); both are reported because the paper's table has
-  both columns.
-* **Soft scores**: 3D AffordanceNet's AP, AUC, aIoU and MSE, and LASO's SIM
-  and MAE (see each function for how per-sample values are aggregated).
+* ``[ADLLM]`` iLearn-Lab/ICLR25-3D_ADLLM, ``evaluators/affordance_eval.py``
+  (``affordance_acc``, the evaluator every config in ``configs/eval`` and
+  ``configs/phi_train`` names).  Its sibling ``evaluators/affap_eval.py`` is
+  not used by any config; its ``aff_eval.py`` only dumps predictions "to align
+  with OpenAD's Over_all_data metrics", and the script that turns that dump
+  into the class-level table is not released, so the class level follows:
+* ``[OpenAD]`` Fsoft-AIC/Open-Vocabulary-Affordance-Detection-in-3D-Point-Clouds,
+  ``utils/eval.py`` (mIoU, Acc, mAcc pooled over the points of a split).
+* ``[3DAN]`` Gorilla-Lab-SCUT/AffordanceNet, ``utils/eval.py`` (AP, AUC, aIoU, MSE).
+* ``[LASO]`` yl3800/LASO, ``eval_lyc.py`` (SIM, MAE; its aIoU and AUC as in 3DAN).
+
+Notation: one sample is one (cloud, question) pair with N points, a binary
+region GT and a binary prediction P (``scores >= threshold``); TP, FP, FN, TN
+count its points.  There are 18 classes, the affordances of
+:data:`affsim.vocab.AFFORDANCES`, and no "none" / background class: a point
+outside the asked region is a negative of that sample.
+
+**Instance level** [ADLLM]: one value per sample, then the plain mean over all
+samples (empty cases included, as values, never skipped).
+
+* A sample with an **empty prediction** scores 0 in all five metrics: the
+  evaluator skips it (``continue``) while still counting it in the divisor.
+  So an empty prediction on an empty region is IoU 0 (not 1), and its
+  accuracy is 0 (not ``TN / N``).
+* ``mIoU^i``: ``TP / (TP + FP + FN)``.
+* ``mAcc^i``: point accuracy ``(TP + TN) / N`` (``(pred == gt).mean()``).  A
+  whole-object prediction scores ``GT / N``, the region's share of the points;
+  a perfect one 1.
+* ``mPrec^i``: ``TP / (TP + FP)``; 0 for an empty prediction.
+* ``mRec^i``: ``TP / (TP + FN)``; 0 for an empty region (and, as above, for
+  an empty prediction).
+* ``mAP50^i``: the share of samples with IoU ``> 0.5`` (strict, as
+  ``_iou > 0.5``).  ``affap_eval.py``'s unused ``ap50`` would count ``>= 0.5``.
+* [ADLLM] averages per batch of 40 and then over batches (LAVIS'
+  ``SmoothedValue.global_avg``); affsim takes the mean over samples, which is
+  the same number whenever the batches are equal in size and does not depend
+  on the batch size.
+
+**Class level** [OpenAD], on the binary per-question masks: for each class
+``c`` the counts of *all* samples that ask for ``c`` are summed (pooled).
+
+* ``IoU_c = TP_c / (TP_c + FP_c + FN_c)``; a class whose samples have no TP,
+  FP or FN scores 0 (OpenAD divides by ``union + 1e-6``; affsim takes the
+  limit, 0, without the 1e-6 relative bias, so a perfect class is exactly 1).
+  ``mIoU^c`` is the mean of ``IoU_c`` over the classes.
+* ``mAcc^c``: the mean over classes of ``TP_c / GT_c`` (OpenAD's "avg class
+  acc"); 0 for a class whose samples have no region point.
+* ``Acc^c``: point accuracy pooled over every point of every sample,
+  ``sum (TP + TN) / sum N`` (OpenAD's "point accuracy", ``total_correct /
+  total_seen``).  OpenAD skips nothing, so here an empty prediction's true
+  negatives are correct points, unlike in ``mAcc^i``.
+* Which classes are averaged: OpenAD averages over its fixed class list, and
+  its test splits contain every class.  affsim averages over the classes that
+  have at least one sample in the evaluated set (the same whenever every class
+  occurs) and reports a class without a sample as NaN (``None`` in JSON), so
+  that a subset of affordances (e.g. one category, or the real shapes) is not
+  dragged down by zeros for classes it never asks about.
+
+**Soft scores** (from the scores, not the binary mask):
+
+* AP [3DAN]: sklearn's ``average_precision_score`` per sample, against the
+  binary region passed in (3DAN's is its soft label ``>= 0.5``, which is how
+  affsim imports AffordanceNet shapes).  AUC [3DAN, LASO]: ``roc_auc_score`` per sample.
+  aIoU [3DAN, LASO]: per sample, the mean over thresholds ``t`` of
+  ``IoU(scores >= t, GT)`` with the released code's thresholds
+  ``np.linspace(0, 1, 20)`` (:data:`AIOU_THRESHOLDS`; the 3DAN paper's text
+  says 0 to 0.99 in 0.01 steps, :data:`AFFORDANCENET_PAPER_THRESHOLDS`).  A
+  sample with an empty region has no AP, AUC or aIoU (NaN, skipped by the
+  ``nanmean``), as in both codes; AUC is also NaN when every point is in the
+  region (sklearn raises there).  Aggregation [3DAN]: the ``nanmean`` over the
+  samples of each affordance, then the mean over affordances that have a value.
+* MSE [3DAN]: squared error against the soft ground truth pooled over every
+  point of every sample (3DAN sums the per-affordance means of its 18 columns;
+  an affsim sample asks for one affordance, so there is one term).
+* SIM [LASO]: per sample ``sum_i min(p_i / (sum p + 1e-12), q_i / (sum q +
+  1e-12))`` against the soft ground truth, then the mean over samples.
+* MAE [LASO]: per sample ``mean_i |p_i - q_i|``, then the mean over samples
+  (not pooled over points: a sample weighs the same whatever its N).
 
 Binary masks come from scores by ``scores >= threshold`` (0.5 by default):
 ``>=`` so that a hard 0/1 prediction is its own mask at any threshold in
-(0, 1], and so that aIoU's threshold 0 selects every point, as in 3D
-AffordanceNet.
-
-Degenerate cases, chosen once here (none occurs in an affsim IRAS split, where
-every region has at least ``MIN_REGION_POINTS`` points): a sample whose region
-and prediction are both empty has IoU 1 (LISA's "no-object target" rule);
-recall / ``TP / GT`` of an empty region is NaN and left out of the means; AP,
-AUC and aIoU of a sample with no positive point are NaN and left out, as 3D
-AffordanceNet does.
+(0, 1], and so that aIoU's threshold 0 selects every point, as in 3DAN.  (The
+released 3D-ADLLM ``generate`` binarises ``sigmoid > 0.4``; pass
+``threshold=0.4`` to reproduce it, which differs only for a score of exactly
+0.4.)
 
 All values are fractions in [0, 1] (MSE, MAE are mean errors of scores in
 [0, 1]); :func:`model.evaluation.format_tables` shows percentages.
@@ -50,11 +106,12 @@ import numpy as np
 from affsim import vocab
 
 DEFAULT_THRESHOLD = 0.5
-# 3D AffordanceNet (Deng et al., CVPR 2021, Sec. 5): "gradually tune up the
-# threshold from 0 to 0.99 with 0.01 step".  (Its released utils/eval.py uses
-# np.linspace(0, 1, 20) instead: AFFORDANCENET_CODE_THRESHOLDS.)
-AIOU_THRESHOLDS: np.ndarray = np.arange(100) / 100.0
+# aIoU thresholds of the released 3D AffordanceNet utils/eval.py and LASO eval_lyc.py.
 AFFORDANCENET_CODE_THRESHOLDS: np.ndarray = np.linspace(0.0, 1.0, 20)
+AIOU_THRESHOLDS: np.ndarray = AFFORDANCENET_CODE_THRESHOLDS
+# 3D AffordanceNet's paper text (Deng et al., CVPR 2021, Sec. 5): "gradually tune up the
+# threshold from 0 to 0.99 with 0.01 step"; selectable, not the default.
+AFFORDANCENET_PAPER_THRESHOLDS: np.ndarray = np.arange(100) / 100.0
 SIM_EPS = 1e-12  # LASO's eps in SIM: an all-zero map normalises to zeros, not NaN
 
 
@@ -113,11 +170,14 @@ class Counts:
 
     Attributes:
         tp, fp, fn: (B,) int64.
+        tn: (B,) int64, or None for counts built without it (then the metrics
+            that need the number of points, point accuracy and ``Acc^c``, raise).
     """
 
     tp: np.ndarray
     fp: np.ndarray
     fn: np.ndarray
+    tn: np.ndarray | None = None
 
     @property
     def gt(self) -> np.ndarray:
@@ -129,9 +189,18 @@ class Counts:
         """(B,) points in the predicted region."""
         return self.tp + self.fp
 
+    @property
+    def n(self) -> np.ndarray:
+        """(B,) points of each sample."""
+        if self.tn is None:
+            raise ValueError(
+                "these Counts have no tn, so no point count: build them with confusion_counts"
+            )
+        return self.tp + self.fp + self.fn + self.tn
+
 
 def confusion_counts(pred: np.ndarray, gt: np.ndarray) -> Counts:
-    """TP, FP, FN of each row.
+    """TP, FP, FN and TN of each row.
 
     Args:
         pred: (B, N) or (N,) bool predicted masks.
@@ -147,7 +216,8 @@ def confusion_counts(pred: np.ndarray, gt: np.ndarray) -> Counts:
     tp = np.sum(p & g, axis=-1, dtype=np.int64)
     fp = np.sum(p & ~g, axis=-1, dtype=np.int64)
     fn = np.sum(~p & g, axis=-1, dtype=np.int64)
-    return Counts(tp, fp, fn)
+    tn = np.sum(~p & ~g, axis=-1, dtype=np.int64)
+    return Counts(tp, fp, fn, tn)
 
 
 def _ratio(num: np.ndarray, den: np.ndarray, empty: float) -> np.ndarray:
@@ -159,16 +229,37 @@ def _ratio(num: np.ndarray, den: np.ndarray, empty: float) -> np.ndarray:
 
 
 def iou(counts: Counts) -> np.ndarray:
-    """Per-sample IoU ``TP / (TP + FP + FN)``; 1 where region and prediction are both empty.
+    """Per-sample IoU ``TP / (TP + FP + FN)`` [ADLLM]; 0 for an empty prediction.
+
+    An empty prediction on an empty region is 0 too (the released evaluator
+    skips every empty prediction while counting it in the mean).
 
     Returns:
-        (B,) float64.  An empty prediction against a non-empty region is 0.
+        (B,) float64.
     """
-    return _ratio(counts.tp, counts.tp + counts.fp + counts.fn, empty=1.0)
+    return _ratio(counts.tp, counts.tp + counts.fp + counts.fn, empty=0.0)
+
+
+def accuracy(counts: Counts) -> np.ndarray:
+    """Per-sample point accuracy ``(TP + TN) / N`` [ADLLM]; 0 for an empty prediction.
+
+    The instance-level ``mAcc^i`` is its mean.  A whole-object prediction
+    scores ``GT / N``.  An empty prediction scores 0, not ``TN / N``: the
+    released evaluator skips it while counting it.
+
+    Returns:
+        (B,) float64.
+
+    Raises:
+        ValueError: if ``counts`` has no ``tn``.
+    """
+    n = counts.n  # raises without tn
+    acc = _ratio(counts.tp + counts.tn, n, empty=0.0)
+    return np.where(counts.pred > 0, acc, 0.0)
 
 
 def precision(counts: Counts) -> np.ndarray:
-    """Per-sample precision ``TP / (TP + FP)``; an empty prediction has precision 0.
+    """Per-sample precision ``TP / (TP + FP)`` [ADLLM]; 0 for an empty prediction.
 
     Returns:
         (B,) float64.
@@ -177,12 +268,12 @@ def precision(counts: Counts) -> np.ndarray:
 
 
 def recall(counts: Counts) -> np.ndarray:
-    """Per-sample recall ``TP / GT`` (also the paper's instance-level Acc); NaN for an empty region.
+    """Per-sample recall ``TP / GT`` [ADLLM]; 0 for an empty region (or prediction).
 
     Returns:
         (B,) float64.
     """
-    return _ratio(counts.tp, counts.gt, empty=math.nan)
+    return _ratio(counts.tp, counts.gt, empty=0.0)
 
 
 def _nanmean(x: np.ndarray) -> float:
@@ -196,12 +287,13 @@ def _nanmean(x: np.ndarray) -> float:
 
 @dataclass(frozen=True)
 class ClassLevel:
-    """3D-AffordanceLLM's class-level metrics (fractions).
+    """The class-level metrics [OpenAD] (fractions).
 
     Attributes:
-        miou: mIoU^c, mean over present classes of pooled IoU_c.
-        acc: Acc^c = sum_c TP_c / sum_c GT_c.
-        macc: mAcc^c = mean over present classes of TP_c / GT_c.
+        miou: mIoU^c, mean over present classes of pooled IoU_c (0 for a class
+            with no TP, FP or FN).
+        acc: Acc^c, point accuracy pooled over every point, sum (TP + TN) / sum N.
+        macc: mAcc^c, mean over present classes of TP_c / GT_c (0 for GT_c = 0).
         iou_per_class: (18,) IoU_c in vocab order; NaN for a class with no sample.
         acc_per_class: (18,) TP_c / GT_c; NaN for a class with no sample.
         n_per_class: (18,) samples asking for each class.
@@ -216,10 +308,10 @@ class ClassLevel:
 
 
 def class_level(counts: Counts, classes: np.ndarray) -> ClassLevel:
-    """Class-level IoU and accuracy with points pooled per class.
+    """Class-level IoU and accuracy with points pooled per class [OpenAD].
 
     Args:
-        counts: per-sample counts, (B,) each.
+        counts: per-sample counts, (B,) each, with ``tn`` (see :func:`confusion_counts`).
         classes: (B,) int class index of each sample (vocab order, 0..17).
 
     Returns:
@@ -231,15 +323,16 @@ def class_level(counts: Counts, classes: np.ndarray) -> ClassLevel:
         raise ValueError(f"classes has shape {cls.shape}, expected {counts.tp.shape}")
     if cls.size and (cls.min() < 0 or cls.max() >= k):
         raise ValueError(f"class indices must be in [0, {k}), got range [{cls.min()}, {cls.max()}]")
+    n_points = counts.n
     n = np.bincount(cls, minlength=k)
     tp = np.bincount(cls, weights=counts.tp, minlength=k)
     fp = np.bincount(cls, weights=counts.fp, minlength=k)
     fn = np.bincount(cls, weights=counts.fn, minlength=k)
     present = n > 0
-    iou_c = np.where(present, _ratio(tp, tp + fp + fn, empty=1.0), math.nan)
-    acc_c = np.where(present, _ratio(tp, tp + fn, empty=math.nan), math.nan)
-    gt_total = (tp + fn)[present].sum()
-    acc = float(tp[present].sum() / gt_total) if gt_total > 0 else math.nan
+    iou_c = np.where(present, _ratio(tp, tp + fp + fn, empty=0.0), math.nan)
+    acc_c = np.where(present, _ratio(tp, tp + fn, empty=0.0), math.nan)
+    total = n_points.sum()
+    acc = float((counts.tp.sum() + counts.tn.sum()) / total) if total > 0 else math.nan
     return ClassLevel(
         miou=_nanmean(iou_c),
         acc=acc,
@@ -255,13 +348,15 @@ def class_level(counts: Counts, classes: np.ndarray) -> ClassLevel:
 
 @dataclass(frozen=True)
 class InstanceLevel:
-    """3D-AffordanceLLM's instance-level metrics: per-sample values, then the mean (fractions).
+    """The instance-level metrics [ADLLM]: per-sample values, then the mean (fractions).
+
+    Every sample counts, an empty prediction as 0 in all five.
 
     Attributes:
         miou: mIoU^i.
-        macc: mAcc^i, mean TP / GT (equal to ``mrec`` by definition).
-        mprec: mPrec^i (an empty prediction counts as precision 0).
-        mrec: mRec^i.
+        macc: mAcc^i, mean point accuracy (TP + TN) / N.
+        mprec: mPrec^i.
+        mrec: mRec^i (an empty region counts as recall 0).
         map50: mAP50^i, share of samples with IoU > 0.5.
     """
 
@@ -273,10 +368,10 @@ class InstanceLevel:
 
 
 def instance_level(counts: Counts) -> InstanceLevel:
-    """Means over samples of per-sample IoU, accuracy, precision and recall.
+    """Means over samples of per-sample IoU, accuracy, precision and recall [ADLLM].
 
     Args:
-        counts: per-sample counts, (B,) each.
+        counts: per-sample counts, (B,) each, with ``tn`` (see :func:`confusion_counts`).
 
     Returns:
         InstanceLevel (NaN everywhere for zero samples).
@@ -284,12 +379,11 @@ def instance_level(counts: Counts) -> InstanceLevel:
     if counts.tp.size == 0:
         return InstanceLevel(math.nan, math.nan, math.nan, math.nan, math.nan)
     ious = iou(counts)
-    rec = recall(counts)
     return InstanceLevel(
         miou=float(ious.mean()),
-        macc=_nanmean(rec),
+        macc=float(accuracy(counts).mean()),
         mprec=float(precision(counts).mean()),
-        mrec=_nanmean(rec),
+        mrec=float(recall(counts).mean()),
         map50=float(np.mean(ious > 0.5)),
     )
 
@@ -308,7 +402,7 @@ def average_precision(scores: np.ndarray, gt: np.ndarray) -> float:
 
     sklearn's ``average_precision_score``: ``sum_n (R_n - R_{n-1}) P_n`` over
     the distinct score values taken as thresholds, high to low (no
-    interpolation).  3D AffordanceNet computes it per sample.
+    interpolation).  3D AffordanceNet computes it per sample (``utils/eval.py``).
 
     Args:
         scores: (N,) floats in [0, 1].
@@ -353,8 +447,8 @@ def average_ranks(x: np.ndarray) -> np.ndarray:
 def roc_auc(scores: np.ndarray, gt: np.ndarray) -> float:
     """Area under the ROC curve of one sample (Mann-Whitney U from average ranks).
 
-    A perfect ranking is 1, a reversed one 0, all scores tied 0.5.  3D
-    AffordanceNet and LASO compute it per sample.
+    A perfect ranking is 1, a reversed one 0, all scores tied 0.5: sklearn's
+    ``roc_auc_score``, which 3D AffordanceNet and LASO call per sample.
 
     Args:
         scores: (N,) floats in [0, 1].
@@ -383,7 +477,8 @@ def average_iou(
     Args:
         scores: (N,) floats in [0, 1].
         gt: (N,) bool.
-        thresholds: (T,) in [0, 1]; default 0, 0.01, ..., 0.99.
+        thresholds: (T,) in [0, 1]; default the released code's
+            ``np.linspace(0, 1, 20)`` (:data:`AIOU_THRESHOLDS`).
 
     Returns:
         aIoU in [0, 1]; NaN if the region is empty.
@@ -443,15 +538,15 @@ def mean_squared_error(pred: np.ndarray, target: np.ndarray) -> float:
 class SoftMetrics:
     """Soft-score metrics (fractions / mean errors).
 
-    Aggregation follows each paper's released code:
+    Aggregation follows each dataset's released code:
 
     * ``ap``, ``auc``, ``aiou`` (3D AffordanceNet, ``utils/eval.py``): per
       sample, then the mean over the samples of each affordance (samples with
       an empty region skipped), then the mean over affordances.
     * ``mse`` (3D AffordanceNet): squared error pooled over every point of
       every sample (one affordance per sample here, so no sum over classes).
-    * ``sim`` (LASO): per sample, then the mean over samples.
-    * ``mae`` (LASO): absolute error pooled over every point of every sample.
+    * ``sim`` (LASO, ``eval_lyc.py``): per sample, then the mean over samples.
+    * ``mae`` (LASO): per-sample mean absolute error, then the mean over samples.
 
     ``mse``, ``sim`` and ``mae`` compare with the soft ground truth; ``ap``,
     ``auc`` and ``aiou`` with the binary region.
@@ -471,11 +566,12 @@ class GroupRow:
 
     Attributes:
         n: samples in the group.
-        iou: TP / (TP + FP + FN) pooled over the group's points (IoU_c for an affordance).
-        acc: TP / GT pooled (TP_c / GT_c for an affordance).
+        iou: TP / (TP + FP + FN) pooled over the group's points (IoU_c for an
+            affordance); 0 if there is no TP, FP or FN.
+        acc: TP / GT pooled (TP_c / GT_c for an affordance); 0 if GT is empty.
         miou_i, mprec_i, mrec_i, map50_i: instance-level means over the group.
-        ap, auc, aiou, sim: per-sample values averaged over the group.
-        mse, mae: pooled over the group's points.
+        ap, auc, aiou, sim, mae: per-sample values averaged over the group.
+        mse: pooled over the group's points.
     """
 
     n: int
@@ -505,8 +601,8 @@ class SegmentationResult:
             for an affordance without samples).
         per_category: the categories seen, in vocab order.
         per_sample: per-sample arrays, (n_samples,) each, in input order
-            (``iou``, ``precision``, ``recall``, ``ap``, ``auc``, ``aiou``,
-            ``sim``, ``mae``, ``mse``, ``tp``, ``fp``, ``fn``).
+            (``iou``, ``accuracy``, ``precision``, ``recall``, ``ap``, ``auc``,
+            ``aiou``, ``sim``, ``mae``, ``mse``, ``tp``, ``fp``, ``fn``, ``tn``).
     """
 
     threshold: float
@@ -554,7 +650,7 @@ def jsonable(v: Any) -> Any:
     return v
 
 
-_SAMPLE_KEYS = ("iou", "precision", "recall", "ap", "auc", "aiou", "sim", "mae", "mse")
+_SAMPLE_KEYS = ("iou", "accuracy", "precision", "recall", "ap", "auc", "aiou", "sim", "mae", "mse")
 
 
 class SegmentationMetrics:
@@ -565,7 +661,8 @@ class SegmentationMetrics:
 
     Args:
         threshold: binary mask = ``scores >= threshold``.
-        aiou_thresholds: the thresholds of aIoU (default 0, 0.01, ..., 0.99).
+        aiou_thresholds: the thresholds of aIoU (default :data:`AIOU_THRESHOLDS`,
+            the released code's ``np.linspace(0, 1, 20)``).
 
     Example:
         >>> m = SegmentationMetrics()
@@ -592,7 +689,7 @@ class SegmentationMetrics:
         self._fn: list[np.ndarray] = []
         self._n_points: list[np.ndarray] = []
         self._sq: list[np.ndarray] = []  # per-sample sums of squared error (pooled MSE)
-        self._abs: list[np.ndarray] = []  # per-sample sums of absolute error (pooled MAE)
+        self._abs: list[np.ndarray] = []  # per-sample sums of absolute error
         self._soft: dict[str, list[np.ndarray]] = {k: [] for k in ("ap", "auc", "aiou", "sim")}
         self._classes: list[int] = []
         self._categories: list[str] = []
@@ -656,33 +753,37 @@ class SegmentationMetrics:
         def cat(parts: list[np.ndarray], dtype) -> np.ndarray:
             return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype)
 
-        counts = Counts(cat(self._tp, np.int64), cat(self._fp, np.int64), cat(self._fn, np.int64))
+        tp, fp, fn = cat(self._tp, np.int64), cat(self._fp, np.int64), cat(self._fn, np.int64)
         n_points = cat(self._n_points, np.int64)
+        counts = Counts(tp, fp, fn, n_points - tp - fp - fn)
         sq, ab = cat(self._sq, np.float64), cat(self._abs, np.float64)
         soft = {k: cat(v, np.float64) for k, v in self._soft.items()}
+        mae = _ratio(ab, n_points, math.nan)
         classes = np.asarray(self._classes, dtype=np.int64)
         cats = np.asarray(self._categories, dtype=object)
         per_sample = {
             "iou": iou(counts),
+            "accuracy": accuracy(counts),
             "precision": precision(counts),
             "recall": recall(counts),
             **soft,
-            "mae": _ratio(ab, n_points, math.nan),
+            "mae": mae,
             "mse": _ratio(sq, n_points, math.nan),
             "tp": counts.tp,
             "fp": counts.fp,
             "fn": counts.fn,
+            "tn": counts.tn,
         }
 
         def group(sel: np.ndarray) -> GroupRow:
-            c = Counts(counts.tp[sel], counts.fp[sel], counts.fn[sel])
+            c = Counts(counts.tp[sel], counts.fp[sel], counts.fn[sel], counts.tn[sel])
             inst = instance_level(c)
-            tp, fp, fn = c.tp.sum(), c.fp.sum(), c.fn.sum()
+            gtp, gfp, gfn = c.tp.sum(), c.fp.sum(), c.fn.sum()
             n = int(sel.sum())
             return GroupRow(
                 n=n,
-                iou=float(_ratio(tp, tp + fp + fn, 1.0)) if n else math.nan,
-                acc=float(_ratio(tp, tp + fn, math.nan)) if n else math.nan,
+                iou=float(_ratio(gtp, gtp + gfp + gfn, 0.0)) if n else math.nan,
+                acc=float(_ratio(gtp, gtp + gfn, 0.0)) if n else math.nan,
                 miou_i=inst.miou,
                 mprec_i=inst.mprec,
                 mrec_i=inst.mrec,
@@ -692,7 +793,7 @@ class SegmentationMetrics:
                 aiou=_nanmean(soft["aiou"][sel]),
                 sim=_nanmean(soft["sim"][sel]),
                 mse=float(_ratio(sq[sel].sum(), n_points[sel].sum(), math.nan)),
-                mae=float(_ratio(ab[sel].sum(), n_points[sel].sum(), math.nan)),
+                mae=_nanmean(mae[sel]),
             )
 
         per_aff = {a: group(classes == i) for i, a in enumerate(vocab.AFFORDANCES)}
@@ -704,7 +805,7 @@ class SegmentationMetrics:
             aiou=_nanmean([r.aiou for r in per_aff.values()]),
             mse=float(_ratio(sq.sum(), n_points.sum(), math.nan)),
             sim=_nanmean(soft["sim"]),
-            mae=float(_ratio(ab.sum(), n_points.sum(), math.nan)),
+            mae=_nanmean(mae),  # LASO: per-sample MAE, then the mean over samples
         )
         return SegmentationResult(
             threshold=self.threshold,

@@ -74,13 +74,13 @@ def test_perfect_predictor_scores_100(dataset: IrasDataset) -> None:
     assert (cl.miou, cl.acc, cl.macc) == (1.0, 1.0, 1.0)
     assert (inst.miou, inst.macc, inst.mprec, inst.mrec, inst.map50) == (1.0,) * 5
     assert m.soft.ap == 1.0 and m.soft.auc == 1.0
-    # aIoU's threshold 0 selects everything: each sample loses (1 - GT/N) / 100
+    # aIoU's threshold 0 selects everything: each sample loses (1 - GT/N) / 20
     for aff, row in m.per_affordance.items():
         if row.n:
             sel = [r for r in res.records if r["affordance"] == aff]
-            expected = np.mean([1 - (1 - r["gt_points"] / 512) / 100 for r in sel])
+            expected = np.mean([1 - (1 - r["gt_points"] / 512) / 20 for r in sel])
             assert row.aiou == pytest.approx(expected) and row.iou == 1.0
-    assert 0.99 < m.soft.aiou < 1.0
+    assert 0.95 < m.soft.aiou < 1.0
     assert 0.0 < m.soft.sim < 1.0  # compared with the soft labels, which fall off outside
     assert set(m.per_category) == {"Mug", "Knife"}
     # records follow dataset order

@@ -33,7 +33,9 @@ def _result(scores, gt, affs, cats=None, soft=None, **kw) -> M.SegmentationResul
 def test_confusion_counts_and_per_sample_ratios() -> None:
     c = M.confusion_counts(M.binarize(SCORES), GT)
     assert c.tp.tolist() == [1, 4] and c.fp.tolist() == [1, 0] and c.fn.tolist() == [1, 0]
+    assert c.tn.tolist() == [1, 0] and c.n.tolist() == [4, 4]
     np.testing.assert_allclose(M.iou(c), [1 / 3, 1.0])
+    np.testing.assert_allclose(M.accuracy(c), [2 / 4, 1.0])  # (TP + TN) / N
     np.testing.assert_allclose(M.precision(c), [0.5, 1.0])
     np.testing.assert_allclose(M.recall(c), [0.5, 1.0])
 
@@ -41,16 +43,33 @@ def test_confusion_counts_and_per_sample_ratios() -> None:
 def test_instance_level_means_per_sample() -> None:
     inst = _result(SCORES, GT, ["grasp", "grasp"]).instance_level
     assert inst.miou == pytest.approx((1 / 3 + 1) / 2)
+    assert inst.macc == pytest.approx((2 / 4 + 1) / 2)  # point accuracy
     assert inst.mprec == pytest.approx(0.75)
-    assert inst.mrec == pytest.approx(0.75) and inst.macc == inst.mrec
+    assert inst.mrec == pytest.approx(0.75)
     assert inst.map50 == pytest.approx(0.5)  # 1/3 is not > 0.5, 1 is
+
+
+def test_macc_is_point_accuracy_not_recall() -> None:
+    # 10 points, region 0..2 (3 points)
+    gt = np.zeros((1, 10), bool)
+    gt[0, :3] = True
+    whole = _result(np.ones((1, 10)), gt, ["grasp"]).instance_level
+    # whole object: TP 3, FP 7, TN 0 -> accuracy = the region's share 3/10; recall 1
+    assert whole.macc == pytest.approx(0.3) and whole.mrec == 1.0
+    assert whole.miou == pytest.approx(0.3) and whole.mprec == pytest.approx(0.3)
+    # 2 of the region and 1 outside: TP 2, FP 1, FN 1, TN 6 -> accuracy 8/10, recall 2/3
+    scores = np.array([[1, 1, 0, 1, 0, 0, 0, 0, 0, 0]], dtype=np.float32)
+    part = _result(scores, gt, ["grasp"]).instance_level
+    assert part.macc == pytest.approx(0.8) and part.mrec == pytest.approx(2 / 3)
+    assert part.miou == pytest.approx(0.5) and part.map50 == 0.0  # IoU 0.5 is not > 0.5
 
 
 def test_class_level_pools_points_of_a_class() -> None:
     cl = _result(SCORES, GT, ["grasp", "grasp"]).class_level
     # pooled: TP 5, FP 1, FN 1 -> 5/7, not the mean of per-sample IoUs (2/3)
     assert cl.miou == pytest.approx(5 / 7)
-    assert cl.acc == pytest.approx(5 / 6) and cl.macc == pytest.approx(5 / 6)
+    assert cl.macc == pytest.approx(5 / 6)  # TP_c / GT_c
+    assert cl.acc == pytest.approx((1 + 1 + 4 + 0) / 8)  # point accuracy: (TP + TN) / N
     g = vocab.AFFORDANCE_INDEX["grasp"]
     assert cl.n_per_class[g] == 2 and cl.iou_per_class[g] == pytest.approx(5 / 7)
 
@@ -59,7 +78,7 @@ def test_class_level_averages_over_present_classes_only() -> None:
     res = _result(SCORES, GT, ["grasp", "cut"], ["Knife", "Knife"])
     cl = res.class_level
     assert cl.miou == pytest.approx((1 / 3 + 1) / 2)  # 16 absent classes do not count as 0
-    assert cl.acc == pytest.approx((1 + 4) / (2 + 4))  # pooled over classes
+    assert cl.acc == pytest.approx((2 + 4) / (4 + 4))  # points pooled over classes
     assert cl.macc == pytest.approx((0.5 + 1) / 2)
     assert np.isnan(cl.iou_per_class[vocab.AFFORDANCE_INDEX["lay"]])
     assert res.per_affordance["lay"].n == 0 and math.isnan(res.per_affordance["lay"].iou)
@@ -70,19 +89,36 @@ def test_class_level_averages_over_present_classes_only() -> None:
     json.dumps(d, allow_nan=False)  # NaN became None
 
 
-def test_empty_prediction_has_iou_and_precision_zero() -> None:
+def test_empty_prediction_scores_zero_everywhere() -> None:
     scores = np.zeros((1, 4), dtype=np.float32)
     gt = np.array([[1, 1, 0, 0]], dtype=bool)
     c = M.confusion_counts(M.binarize(scores), gt)
     assert M.iou(c)[0] == 0.0 and M.precision(c)[0] == 0.0 and M.recall(c)[0] == 0.0
+    # the authors' evaluator skips an empty prediction but counts it: accuracy 0, not TN/N = 1/2
+    assert M.accuracy(c)[0] == 0.0
     inst = _result(scores, gt, ["grasp"]).instance_level
-    assert inst.miou == 0.0 and inst.mprec == 0.0 and inst.map50 == 0.0
+    assert (inst.miou, inst.macc, inst.mprec, inst.mrec, inst.map50) == (0.0,) * 5
 
 
-def test_degenerate_empty_region() -> None:
+def test_empty_prediction_on_empty_region_is_zero_not_one() -> None:
     c = M.confusion_counts(np.zeros((1, 3), bool), np.zeros((1, 3), bool))
-    assert M.iou(c)[0] == 1.0  # nothing asked, nothing predicted
-    assert np.isnan(M.recall(c)[0])
+    assert M.iou(c)[0] == 0.0 and M.accuracy(c)[0] == 0.0
+    assert M.precision(c)[0] == 0.0 and M.recall(c)[0] == 0.0
+    # one such sample beside a perfect one halves every instance mean: it is counted, as 0
+    scores = np.array([[1, 1, 0, 0], [0, 0, 0, 0]], dtype=np.float32)
+    gt = np.array([[1, 1, 0, 0], [0, 0, 0, 0]], dtype=bool)
+    inst = _result(scores, gt, ["grasp", "grasp"]).instance_level
+    assert (inst.miou, inst.macc, inst.mprec, inst.mrec, inst.map50) == (0.5,) * 5
+
+
+def test_prediction_on_empty_region() -> None:
+    # nothing asked, 1 of 4 points predicted: IoU 0, accuracy TN / N = 3/4, P 0, R 0
+    c = M.confusion_counts(np.array([[1, 0, 0, 0]], bool), np.zeros((1, 4), bool))
+    assert M.iou(c)[0] == 0.0 and M.accuracy(c)[0] == pytest.approx(0.75)
+    assert M.precision(c)[0] == 0.0 and M.recall(c)[0] == 0.0
+
+
+def test_soft_metrics_of_an_empty_region_are_nan() -> None:
     assert math.isnan(M.average_precision(np.ones(3), np.zeros(3, bool)))
     assert math.isnan(M.roc_auc(np.ones(3), np.zeros(3, bool)))
     assert math.isnan(M.average_iou(np.ones(3), np.zeros(3, bool)))
@@ -144,9 +180,13 @@ def test_average_iou() -> None:
     t = np.array([0.0, 0.5, 1.0])
     # t=0: all 4 predicted, IoU 2/4; t=.5: {.9, .7} -> 1/3; t=1: none -> 0
     assert M.average_iou(SCORES[0], GT[0], t) == pytest.approx((0.5 + 1 / 3 + 0) / 3)
-    # a perfect hard prediction loses only threshold 0 (everything selected)
-    assert M.average_iou(GT[0].astype(float), GT[0]) == pytest.approx((0.5 + 99) / 100)
-    assert M.AIOU_THRESHOLDS.size == 100 and M.AIOU_THRESHOLDS[-1] == pytest.approx(0.99)
+    # the released code's 20 thresholds (0, 1/19, ..., 1): a perfect hard prediction
+    # loses only threshold 0 (everything selected); a score of exactly 1 passes t = 1
+    assert M.average_iou(GT[0].astype(float), GT[0]) == pytest.approx((0.5 + 19) / 20)
+    np.testing.assert_array_equal(M.AIOU_THRESHOLDS, np.linspace(0, 1, 20))
+    paper = M.AFFORDANCENET_PAPER_THRESHOLDS
+    assert paper.size == 100 and paper[-1] == pytest.approx(0.99)
+    assert M.average_iou(GT[0].astype(float), GT[0], paper) == pytest.approx((0.5 + 99) / 100)
 
 
 def test_similarity_and_errors() -> None:
@@ -177,15 +217,19 @@ def test_soft_aggregation_follows_the_papers() -> None:
     assert res.soft.mse == pytest.approx(np.mean((scores - soft) ** 2))
 
 
-def test_pooled_errors_weight_points_across_batches_of_different_n() -> None:
+def test_errors_across_batches_of_different_n() -> None:
     m = M.SegmentationMetrics()
     m.update(
         np.array([[1.0, 0.0]]), np.array([[1, 0]], bool), np.array([[0.0, 1.0]]), ["cut"], ["Knife"]
     )
     m.update(np.ones((1, 4)), np.ones((1, 4), bool), np.ones((1, 4)), ["cut"], ["Knife"])
     res = m.compute()
-    assert res.soft.mae == pytest.approx(2 / 6)  # pooled points, not (1 + 0) / 2
     assert res.per_sample["mae"].tolist() == [1.0, 0.0]
+    # LASO: per-sample MAE, then the mean over samples (not pooled points, 2/6)
+    assert res.soft.mae == pytest.approx((1 + 0) / 2)
+    assert res.per_affordance["cut"].mae == pytest.approx(0.5)
+    # 3D AffordanceNet: squared error pooled over all points
+    assert res.soft.mse == pytest.approx(2 / 6) and res.per_affordance["cut"].mse == 2 / 6
 
 
 def test_batches_accumulate_like_one_batch() -> None:
@@ -222,3 +266,81 @@ def test_empty_accumulator_is_nan_not_an_error() -> None:
     res = M.SegmentationMetrics().compute()
     assert res.n_samples == 0 and math.isnan(res.class_level.miou)
     assert res.as_dict()["instance_level"]["miou"] is None
+
+
+def test_class_without_tp_fp_fn_scores_zero_and_counts() -> None:
+    # grasp: SCORES/GT (pooled TP 5, FP 1, FN 1); cut: one sample, nothing asked, nothing predicted
+    scores = np.vstack([SCORES, np.zeros((1, 4), np.float32)])
+    gt = np.vstack([GT, np.zeros((1, 4), bool)])
+    res = _result(scores, gt, ["grasp", "grasp", "cut"], ["Mug", "Mug", "Knife"])
+    cl = res.class_level
+    cut = vocab.AFFORDANCE_INDEX["cut"]
+    assert cl.iou_per_class[cut] == 0.0 and cl.acc_per_class[cut] == 0.0  # was 1 and NaN
+    assert cl.miou == pytest.approx((5 / 7 + 0) / 2)  # the empty class is in the mean, as 0
+    assert cl.macc == pytest.approx((5 / 6 + 0) / 2)
+    assert cl.acc == pytest.approx((2 + 4 + 4) / 12)  # its 4 true negatives are correct points
+    assert res.per_affordance["cut"].iou == 0.0 and res.per_affordance["cut"].acc == 0.0
+    assert np.isnan(cl.iou_per_class[vocab.AFFORDANCE_INDEX["lay"]])  # no sample: not averaged
+    inst = res.instance_level
+    assert inst.miou == pytest.approx((1 / 3 + 1 + 0) / 3)
+    assert inst.macc == pytest.approx((1 / 2 + 1 + 0) / 3)
+    assert inst.mrec == pytest.approx((1 / 2 + 1 + 0) / 3)
+    np.testing.assert_allclose(res.per_sample["accuracy"], [0.5, 1.0, 0.0])
+    assert res.per_sample["tn"].tolist() == [1, 0, 4]
+
+
+def test_counts_without_tn_are_a_clear_error() -> None:
+    c = M.Counts(np.array([1]), np.array([0]), np.array([0]))
+    assert M.iou(c)[0] == 1.0 and M.recall(c)[0] == 1.0  # these need no point count
+    with pytest.raises(ValueError, match="no tn"):
+        M.instance_level(c)
+    with pytest.raises(ValueError, match="no tn"):
+        M.class_level(c, np.array([0]))
+
+
+def _adllm_instance_reference(pred: np.ndarray, gt: np.ndarray) -> tuple[float, ...]:
+    """The rules of 3D-ADLLM's evaluators/affordance_eval.py, one plain loop per sample."""
+    sums = np.zeros(5)
+    for p, g in zip(pred, gt, strict=True):
+        if p.sum() == 0:
+            continue  # skipped, but still in the divisor
+        inter, union = np.sum(p & g), np.sum(p | g)
+        sums += [
+            inter / union,
+            np.mean(p == g),
+            inter / p.sum(),
+            inter / g.sum() if g.sum() > 0 else 0.0,
+            inter / union > 0.5,
+        ]
+    return tuple(sums / len(pred))
+
+
+def test_instance_level_matches_the_authors_rules_with_empty_cases() -> None:
+    rng = np.random.default_rng(3)
+    gt = rng.random((40, 30)) < rng.random((40, 1))
+    pred = rng.random((40, 30)) < rng.random((40, 1))
+    gt[:6] = False  # empty regions
+    pred[3:9] = False  # empty predictions, 3 of them on empty regions
+    pred[9] = True  # whole object
+    inst = M.instance_level(M.confusion_counts(pred, gt))
+    got = (inst.miou, inst.macc, inst.mprec, inst.mrec, inst.map50)
+    np.testing.assert_allclose(got, _adllm_instance_reference(pred, gt), rtol=1e-12)
+
+
+def test_class_level_matches_openad_pooling() -> None:
+    rng = np.random.default_rng(4)
+    gt = rng.random((30, 25)) < 0.3
+    pred = rng.random((30, 25)) < 0.4
+    classes = rng.integers(0, 5, 30)
+    assert set(classes.tolist()) == set(range(5))  # so OpenAD's mean over its list is ours
+    gt[classes == 4] = False  # class 4: no TP, FP or FN
+    pred[classes == 4] = False
+    cl = M.class_level(M.confusion_counts(pred, gt), classes)
+    # OpenAD utils/eval.py: counts summed per class, divided by (union + 1e-6) / (GT + 1e-6)
+    inter = np.array([np.sum(pred[classes == c] & gt[classes == c]) for c in range(5)])
+    union = np.array([np.sum(pred[classes == c] | gt[classes == c]) for c in range(5)])
+    seen = np.array([np.sum(gt[classes == c]) for c in range(5)])
+    assert cl.miou == pytest.approx(np.mean(inter / (union + 1e-6)), abs=1e-6)
+    assert cl.macc == pytest.approx(np.mean(inter / (seen + 1e-6)), abs=1e-6)
+    assert cl.acc == pytest.approx(np.sum(pred == gt) / pred.size)
+    assert cl.iou_per_class[4] == 0.0 and cl.n_per_class[4] == np.sum(classes == 4)
