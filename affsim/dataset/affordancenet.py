@@ -11,6 +11,13 @@ dict may hold either key or both).  OpenAD's variant stores one class index
 per point instead of the label dict: ``label`` is (N,) int with 0 = none and
 ``1 + k`` = the k-th affordance of :data:`affsim.vocab.AFFORDANCES`.
 
+Frames: 3D AffordanceNet's clouds are centred, in the unit sphere and **y up**
+(ShapeNet's orientation); affsim's are z up.  :func:`read_pickle` rotates a
+file's clouds so that its up axis (``up_axis``, "y" by default) becomes +z, and
+:func:`write_pickle` rotates back, so a round trip is exact.  The rotations
+(:func:`up_rotation`, proper: det +1) are the ones
+:class:`model.predictor.AffordancePredictor` applies to its input clouds.
+
 Pickles are read through :class:`RestrictedUnpickler`, which admits only
 dicts, lists, tuples, strings, numbers and numpy arrays; anything else is
 refused before it is constructed.
@@ -30,6 +37,51 @@ from affsim.io import atomic_path
 
 LAYOUTS = ("affordancenet", "openad")
 OPENAD_CLASSES: tuple[str, ...] = ("none", *vocab.AFFORDANCES)
+UP_AXES: tuple[str, ...] = ("z", "y", "x")  # a cloud's up axis, rotated onto +z
+FILE_UP_AXIS = "y"  # 3D AffordanceNet's (ShapeNet's) up axis
+
+# Proper rotations taking each up axis onto +z; "y" is +90 degrees about x,
+# (x, y, z) -> (x, -z, y), as affsim.importers.placement.y_up_to_z_up.
+_UP_ROTATIONS = {
+    "z": np.eye(3),
+    "y": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]),
+    "x": np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]),
+}
+
+
+def check_up_axis(up_axis: object) -> str:
+    """``up_axis`` if it is one of :data:`UP_AXES`, else a ValueError naming them."""
+    if not isinstance(up_axis, str) or up_axis not in UP_AXES:
+        raise ValueError(
+            f"unknown up axis {up_axis!r}; valid: {', '.join(map(repr, UP_AXES))} "
+            '(affsim clouds are "z" up, 3D AffordanceNet files "y" up)'
+        )
+    return up_axis
+
+
+def up_rotation(up_axis: str) -> np.ndarray:
+    """The (3, 3) rotation (det +1) that takes the ``up_axis`` unit vector onto +z."""
+    return _UP_ROTATIONS[check_up_axis(up_axis)].copy()
+
+
+def to_z_up(points: np.ndarray, up_axis: str) -> np.ndarray:
+    """Rotate (..., 3) points so that ``up_axis`` becomes +z (same dtype; exact: the
+    rotation only permutes and negates coordinates)."""
+    r = up_rotation(up_axis)
+    p = np.asarray(points)
+    if up_axis == "z":
+        return p.copy()
+    return (p @ r.T.astype(p.dtype)).astype(p.dtype, copy=False)
+
+
+def from_z_up(points: np.ndarray, up_axis: str) -> np.ndarray:
+    """The inverse of :func:`to_z_up`: z-up (..., 3) points into a frame with ``up_axis`` up."""
+    r = up_rotation(up_axis)
+    p = np.asarray(points)
+    if up_axis == "z":
+        return p.copy()
+    return (p @ r.astype(p.dtype)).astype(p.dtype, copy=False)
+
 
 # The only globals a pickle of dicts/lists/numbers/strings/arrays needs.
 _ALLOWED_GLOBALS = frozenset(
@@ -112,7 +164,7 @@ def _labels_from_index(label: np.ndarray, n: int, where: str) -> np.ndarray:
     return out
 
 
-def _cloud(entry: object, where: str) -> Cloud:
+def _cloud(entry: object, where: str, up_axis: str = "z") -> Cloud:
     if not isinstance(entry, dict) or "coordinate" not in entry or "label" not in entry:
         raise ValueError(f"{where}: expected a dict with 'coordinate' and 'label'")
     xyz = np.asarray(entry["coordinate"], dtype=np.float32)
@@ -124,16 +176,22 @@ def _cloud(entry: object, where: str) -> Cloud:
         if isinstance(label, dict)
         else _labels_from_index(label, len(xyz), where)
     )
-    return Cloud(xyz, labels)
+    return Cloud(to_z_up(xyz, up_axis), labels)
 
 
-def read_pickle(path: str | Path) -> list[AffordanceNetShape]:
+def read_pickle(path: str | Path, up_axis: str = FILE_UP_AXIS) -> list[AffordanceNetShape]:
     """Read a 3D AffordanceNet or OpenAD pickle (layout detected per cloud).
+
+    Args:
+        path: the pickle.
+        up_axis: the file's up axis ("y" for 3D AffordanceNet files); its
+            clouds are rotated so that it becomes +z, affsim's up.
 
     Raises:
         UnsafePickleError: the file asks for non-data objects.
-        ValueError: the structure is not the documented layout.
+        ValueError: the structure is not the documented layout, or an unknown up axis.
     """
+    check_up_axis(up_axis)
     data = safe_load(path)
     if not isinstance(data, list):
         raise ValueError(f"{path}: expected a list of shape dicts, got {type(data).__name__}")
@@ -149,9 +207,11 @@ def read_pickle(path: str | Path) -> list[AffordanceNetShape]:
             vocab.canonical_affordance(str(a), allow_synonyms=False)
             for a in d.get("affordance", ())
         )
-        full = _cloud(d["full_shape"], f"{where}.full_shape") if "full_shape" in d else None
+        full = (
+            _cloud(d["full_shape"], f"{where}.full_shape", up_axis) if "full_shape" in d else None
+        )
         partial = {
-            str(k): _cloud(v, f"{where}.partial[{k}]")
+            str(k): _cloud(v, f"{where}.partial[{k}]", up_axis)
             for k, v in dict(d.get("partial", {})).items()
         }
         if full is None and not partial:
@@ -160,7 +220,7 @@ def read_pickle(path: str | Path) -> list[AffordanceNetShape]:
     return shapes
 
 
-def _encode(cloud: Cloud, layout: str, affordances: tuple[str, ...]) -> dict:
+def _encode(cloud: Cloud, layout: str, affordances: tuple[str, ...], up_axis: str) -> dict:
     if layout == "affordancenet":
         label = {
             vocab.CANONICAL_TO_FILE_KEY[a]: cloud.labels[:, vocab.AFFORDANCE_INDEX[a]].astype(
@@ -172,15 +232,28 @@ def _encode(cloud: Cloud, layout: str, affordances: tuple[str, ...]) -> dict:
         # one class per point: the first affordance (vocab order) above 0.5
         hard = cloud.labels >= 0.5
         label = np.where(hard.any(axis=1), hard.argmax(axis=1) + 1, 0).astype(np.int64)
-    return {"coordinate": cloud.coordinate.astype(np.float32), "label": label}
+    xyz = from_z_up(cloud.coordinate.astype(np.float32), up_axis)
+    return {"coordinate": xyz, "label": label}
 
 
 def write_pickle(
-    shapes: list[AffordanceNetShape], path: str | Path, layout: str = "affordancenet"
+    shapes: list[AffordanceNetShape],
+    path: str | Path,
+    layout: str = "affordancenet",
+    up_axis: str = FILE_UP_AXIS,
 ) -> Path:
-    """Write shapes in 3D AffordanceNet's (or OpenAD's) pickle layout, atomically."""
+    """Write shapes in 3D AffordanceNet's (or OpenAD's) pickle layout, atomically.
+
+    Args:
+        shapes: clouds in affsim's frame (z up).
+        path: the pickle to write.
+        layout: "affordancenet" or "openad".
+        up_axis: the file's up axis ("y", as 3D AffordanceNet's files): the
+            z-up clouds are rotated so that +z becomes it.
+    """
     if layout not in LAYOUTS:
         raise ValueError(f"unknown layout {layout!r}; valid: {', '.join(LAYOUTS)}")
+    check_up_axis(up_axis)
     out = []
     for s in shapes:
         d: dict = {
@@ -189,9 +262,11 @@ def write_pickle(
             "affordance": [vocab.CANONICAL_TO_FILE_KEY[a] for a in s.affordances],
         }
         if s.full is not None:
-            d["full_shape"] = _encode(s.full, layout, s.affordances)
+            d["full_shape"] = _encode(s.full, layout, s.affordances, up_axis)
         if s.partial:
-            d["partial"] = {k: _encode(c, layout, s.affordances) for k, c in s.partial.items()}
+            d["partial"] = {
+                k: _encode(c, layout, s.affordances, up_axis) for k, c in s.partial.items()
+            }
         out.append(d)
     path = Path(path)
     with atomic_path(path) as tmp:

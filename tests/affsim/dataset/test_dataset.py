@@ -202,3 +202,36 @@ def test_bad_build_config() -> None:
         BuildConfig(out="x", shapes_per_category=0)
     with pytest.raises(ValueError, match="split_fractions"):
         BuildConfig(out="x", split_fractions=(0.5, 0.5, 0.5))
+
+
+def test_affordancenet_files_are_y_up_and_read_back_z_up(dataset: Path, tmp_path: Path) -> None:
+    pkl = export_split(dataset, "train", tmp_path / "train.pkl")
+    raw = pickle.loads(pkl.read_bytes())
+    ours = IrasDataset(dataset, "train", views=("full",))[0].points
+    file_xyz = np.asarray(raw[0]["full_shape"]["coordinate"])
+    # the file's y is affsim's z (up), its z is affsim's -y: +90 degrees about x undone
+    assert np.array_equal(file_xyz[:, 1], ours[:, 2]) and np.array_equal(
+        file_xyz[:, 2], -ours[:, 1]
+    )
+    assert np.array_equal(an.read_pickle(pkl)[0].full.coordinate, ours)
+    assert np.array_equal(an.read_pickle(pkl, up_axis="y")[0].full.coordinate, ours)
+    as_is = an.read_pickle(pkl, up_axis="z")[0].full.coordinate
+    assert np.array_equal(as_is, file_xyz)
+    z_file = an.write_pickle(an.read_pickle(pkl), tmp_path / "z.pkl", up_axis="z")
+    assert np.array_equal(an.read_pickle(z_file, up_axis="z")[0].full.coordinate, ours)
+    with pytest.raises(ValueError, match="unknown up axis 'up'; valid: 'z', 'y', 'x'"):
+        an.read_pickle(pkl, up_axis="up")
+    with pytest.raises(ValueError, match="unknown up axis"):
+        an.write_pickle([], tmp_path / "bad.pkl", up_axis=2)
+
+
+def test_up_rotations_match_the_mesh_importers() -> None:
+    from affsim.importers.placement import y_up_to_z_up
+
+    pts = np.random.default_rng(0).normal(size=(20, 3)).astype(np.float32)
+    assert np.array_equal(an.to_z_up(pts, "y"), y_up_to_z_up(pts).astype(np.float32))
+    for axis in an.UP_AXES:
+        r = an.up_rotation(axis)
+        assert np.isclose(np.linalg.det(r), 1.0) and np.allclose(r @ r.T, np.eye(3))
+        assert np.array_equal(an.from_z_up(an.to_z_up(pts, axis), axis), pts)
+    assert np.array_equal(an.to_z_up(pts, "x")[:, 2], pts[:, 0])
