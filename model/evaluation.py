@@ -6,6 +6,9 @@ Every item of the split (one per shape, view and affordance, with its fixed
 evaluation question) is scored in dataset order, in batches, by anything with
 ``predict_batch(points (B, N, 3), instructions) -> (B, N)`` scores in [0, 1]
 (the envs ``Predictor`` protocol, duck-typed: model/ never imports envs).
+Informed references (:mod:`model.priors`: they have ``predict_items``) get
+each item's ground-truth category and affordance instead of its question
+(:func:`predict_items`).
 :mod:`model.metrics` turns the scores into class-level, instance-level and
 soft-score metrics; the summary and one record per item are written as JSON
 (atomically).
@@ -102,6 +105,8 @@ class SegEvalResult:
         settings: what was evaluated (dataset, split, views, threshold, predictor, ...).
         seconds: wall time of the evaluation loop.
         out: the JSON written (``None`` until :func:`run_eval_seg` writes it).
+        scores: (n, N) float32 scores of every item, in order (only with
+            ``keep_scores=True``; never written to the JSON).
     """
 
     metrics: SegmentationResult
@@ -109,6 +114,7 @@ class SegEvalResult:
     settings: dict[str, Any]
     seconds: float
     out: Path | None = None
+    scores: np.ndarray | None = field(default=None, repr=False)
 
     def as_dict(self) -> dict[str, Any]:
         """The JSON document: settings, metrics, timing and the records (NaN -> None)."""
@@ -153,6 +159,33 @@ def _predictor_name(predictor: object) -> str:
 _RECORD_METRICS = ("iou", "precision", "recall", "ap", "auc", "aiou", "sim", "mae")
 
 
+def predict_items(
+    predictor: object,
+    points: np.ndarray,
+    questions: Sequence[str],
+    categories: Sequence[str],
+    affordances: Sequence[str],
+) -> np.ndarray:
+    """Scores of a batch, by whichever interface the predictor has.
+
+    An informed reference (with ``predict_items(points, categories,
+    affordances)``, :mod:`model.priors`) is told each item's ground-truth
+    category and affordance; every other predictor gets only
+    ``predict_batch(points, questions)``.
+
+    Args:
+        points: (B, N, 3) float32.
+        questions, categories, affordances: B each.
+
+    Returns:
+        (B, N) scores as the predictor returned them (checked by the caller).
+    """
+    informed = getattr(predictor, "predict_items", None)
+    if callable(informed):
+        return informed(points, list(categories), list(affordances))
+    return predictor.predict_batch(points, list(questions))
+
+
 def evaluate_predictor(
     predictor: BatchPredictor,
     dataset: IrasDataset | Sequence[IrasItem],
@@ -161,12 +194,14 @@ def evaluate_predictor(
     batch_size: int = 8,
     max_items: int | None = None,
     progress: bool = True,
+    keep_scores: bool = False,
 ) -> SegEvalResult:
     """Score every item of ``dataset`` (in order) with ``predictor`` and compute the metrics.
 
     Args:
         predictor: has ``predict_batch(points (B, N, 3) float32, instructions) -> (B, N)``
-            float32 scores in [0, 1].
+            float32 scores in [0, 1], or is an informed reference with
+            ``predict_items`` (see :func:`predict_items`).
         dataset: an :class:`IrasDataset` (or any sequence of :class:`IrasItem`);
             for a deterministic evaluation build it with ``rng_seed=None`` (the
             default) so each item has its fixed question.  Clouds in a batch
@@ -175,6 +210,7 @@ def evaluate_predictor(
         batch_size: clouds per ``predict_batch`` call.
         max_items: evaluate only the first ``max_items`` items.
         progress: show a tqdm bar.
+        keep_scores: keep every item's scores in ``SegEvalResult.scores``.
 
     Returns:
         SegEvalResult (``out`` is None: nothing is written).
@@ -190,6 +226,7 @@ def evaluate_predictor(
     who = type(predictor).__name__
     metrics = SegmentationMetrics(threshold=threshold)
     meta: list[dict[str, Any]] = []
+    kept: list[np.ndarray] = []
     t0 = time.perf_counter()
     with tqdm(total=n, unit="item", desc="eval-seg", disable=not progress) as bar:
         for start in range(0, n, batch_size):
@@ -197,8 +234,18 @@ def evaluate_predictor(
             points = np.stack([np.asarray(it.points, dtype=np.float32) for it in items])
             questions = [it.question for it in items]
             scores = _check_output(
-                predictor.predict_batch(points, questions), points.shape[:2], who
+                predict_items(
+                    predictor,
+                    points,
+                    questions,
+                    [it.category for it in items],
+                    [it.affordance for it in items],
+                ),
+                points.shape[:2],
+                who,
             )
+            if keep_scores:
+                kept.append(scores)
             metrics.update(
                 scores,
                 np.stack([it.mask for it in items]),
@@ -236,7 +283,10 @@ def evaluate_predictor(
         "batch_size": batch_size,
         "max_items": max_items,
     }
-    return SegEvalResult(result, records, settings, seconds)
+    all_scores = None
+    if keep_scores:
+        all_scores = np.concatenate(kept) if kept else np.zeros((0, 0), np.float32)
+    return SegEvalResult(result, records, settings, seconds, scores=all_scores)
 
 
 def run_eval_seg(cfg: EvalSegConfig) -> SegEvalResult:
