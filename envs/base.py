@@ -28,11 +28,13 @@ from scipy.spatial import cKDTree
 
 from affsim import instructions, vocab
 from affsim.objects import LabeledObject, make_object
+from affsim.sim.gl import RendererSlot
 from affsim.sim.scene import Scene, SceneConfig
 from affsim.sim.sensors import PointCloud, PointCloudSensor
 from envs import render as draw
 from envs.actions import Workspace
 from envs.config import EnvConfig
+from envs.registration import InstructionText, warn_if_next_step
 
 MAX_INSTRUCTION = 256  # characters in the instruction Text space
 POINT_BOUND = 10.0  # m: the points Box; observed points are clipped to it (the table is 3 m wide)
@@ -108,7 +110,8 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
         self._sensor = PointCloudSensor(self.config.camera_config())
         self._entries: OrderedDict[tuple[str, int], _Entry] = OrderedDict()
         self._episode: _Episode | None = None
-        self._renderers: dict[str, tuple[mujoco.Renderer, mujoco.MjModel]] = {}
+        self._renderers: dict[str, RendererSlot] = {}  # fork-safe (affsim.sim.gl)
+        warn_if_next_step(self)
 
     # ----------------------------------------------------------------- spaces
 
@@ -117,7 +120,8 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
         n, h, w = cfg.n_points, cfg.camera_height, cfg.camera_width
         d: dict[str, spaces.Space] = {
             "points": spaces.Box(-POINT_BOUND, POINT_BOUND, shape=(n, 3), dtype=np.float32),
-            "instruction": spaces.Text(MAX_INSTRUCTION, charset=string.printable),
+            # A Text (== spaces.Text) that also survives AsyncVectorEnv's shared memory.
+            "instruction": InstructionText(MAX_INSTRUCTION, charset=string.printable),
         }
         if cfg.observe_rgb:
             d["rgb"] = spaces.Box(0, 255, shape=(h, w, 3), dtype=np.uint8)
@@ -295,12 +299,10 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
     # ----------------------------------------------------------------- render
 
     def _renderer(self, purpose: str, model: mujoco.MjModel, h: int, w: int) -> mujoco.Renderer:
-        held = self._renderers.get(purpose)
-        if held is None or held[1] is not model:
-            if held is not None:
-                held[0].close()
-            self._renderers[purpose] = (mujoco.Renderer(model, h, w), model)
-        return self._renderers[purpose][0]
+        slot = self._renderers.get(purpose)
+        if slot is None:
+            slot = self._renderers[purpose] = RendererSlot()
+        return slot.get(model, h, w)
 
     def _camera_images(self, scene: Scene) -> tuple[np.ndarray, np.ndarray]:
         """RGB (H, W, 3) and depth (H, W) from the first sensor camera (posed by observe)."""
@@ -341,8 +343,8 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
     # ------------------------------------------------------------- lifecycle
 
     def close(self) -> None:
-        for r, _ in self._renderers.values():
-            r.close()
+        for slot in self._renderers.values():
+            slot.close()
         self._renderers = {}
         self._sensor.close()
 

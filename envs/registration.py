@@ -6,13 +6,35 @@
 :func:`register_envs` as soon as gymnasium is imported, so
 ``gym.make("affsim/Grasp-v0")`` needs no import.  Without the hook, the
 ``module:id`` form imports the package first: ``gym.make("envs:affsim/Grasp-v0")``.
+
+Vector envs.  Gymnasium takes a vector env's autoreset mode from the
+``vector_kwargs`` of ``make_vec`` only: it never reads the sub-env's
+``metadata["autoreset_mode"]``, the spec has no field for it, and a
+``vector_kwargs`` entry in the spec's ``kwargs`` would replace (not extend)
+the caller's ``vector_kwargs`` and be passed to ``gym.make`` as an env kwarg.
+What a registration can declare is a ``vector_entry_point``, which plain
+``gym.make_vec(id, n)`` (no ``vectorization_mode``, ``vector_kwargs`` or
+``wrappers``) uses: each id's builds a ``SyncVectorEnv`` in the env class's
+declared mode (same-step for the one-step envs, so every ``step`` is one
+episode).  An explicit ``vectorization_mode="sync"``/``"async"`` gets
+Gymnasium's own class with its next-step default, unless ``vector_kwargs``
+says otherwise; the one-step envs warn once when they find themselves in
+one (:func:`warn_if_next_step`).  The instruction's Text space is
+:class:`InstructionText`, which survives ``AsyncVectorEnv``'s shared memory.
 """
 
 from __future__ import annotations
 
+import os
+import sys
+import warnings
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import read_from_shared_memory
 
 ENV_IDS: dict[str, str] = {
     "affsim/Touch-v0": "envs.touch:TouchEnv",
@@ -21,6 +43,12 @@ ENV_IDS: dict[str, str] = {
 }
 # The TimeLimit of the multi-step ids (the one-step ones end by themselves).
 MAX_EPISODE_STEPS: dict[str, int] = {"affsim/GraspControl-v0": 50}
+# What plain ``gym.make_vec(id, n)`` builds (functions below, one per id).
+VECTOR_ENTRY_POINTS: dict[str, str] = {
+    "affsim/Touch-v0": "envs.registration:touch_v0_vector",
+    "affsim/Grasp-v0": "envs.registration:grasp_v0_vector",
+    "affsim/GraspControl-v0": "envs.registration:grasp_control_v0_vector",
+}
 
 
 def register_envs() -> None:
@@ -32,7 +60,46 @@ def register_envs() -> None:
                 entry_point=entry_point,
                 nondeterministic=False,
                 max_episode_steps=MAX_EPISODE_STEPS.get(env_id),
+                vector_entry_point=VECTOR_ENTRY_POINTS[env_id],
             )
+
+
+def declared_autoreset_mode(env_id: str) -> AutoresetMode:
+    """The autoreset mode an id's env class declares in ``metadata["autoreset_mode"]``."""
+    register_envs()
+    entry = gym.spec(env_id).entry_point
+    env_cls = gym.envs.registration.load_env_creator(entry) if isinstance(entry, str) else entry
+    return AutoresetMode(env_cls.metadata["autoreset_mode"])
+
+
+def make_vector_env(env_id: str, num_envs: int = 1, **kwargs: Any) -> gym.vector.SyncVectorEnv:
+    """The registered ``vector_entry_point``: a ``SyncVectorEnv`` in the declared autoreset mode.
+
+    Args:
+        env_id: a registered affsim id.
+        num_envs: sub-environments.
+        **kwargs: ``gym.make`` kwargs of each sub-environment (env kwargs,
+            ``max_episode_steps``, ``render_mode``).
+    """
+    mode = declared_autoreset_mode(env_id)
+    return gym.vector.SyncVectorEnv(
+        [lambda: gym.make(env_id, **kwargs) for _ in range(num_envs)], autoreset_mode=mode
+    )
+
+
+def touch_v0_vector(num_envs: int = 1, **kwargs: Any) -> gym.vector.SyncVectorEnv:
+    """``gym.make_vec("affsim/Touch-v0", n)``: see :func:`make_vector_env`."""
+    return make_vector_env("affsim/Touch-v0", num_envs, **kwargs)
+
+
+def grasp_v0_vector(num_envs: int = 1, **kwargs: Any) -> gym.vector.SyncVectorEnv:
+    """``gym.make_vec("affsim/Grasp-v0", n)``: see :func:`make_vector_env`."""
+    return make_vector_env("affsim/Grasp-v0", num_envs, **kwargs)
+
+
+def grasp_control_v0_vector(num_envs: int = 1, **kwargs: Any) -> gym.vector.SyncVectorEnv:
+    """``gym.make_vec("affsim/GraspControl-v0", n)``: see :func:`make_vector_env`."""
+    return make_vector_env("affsim/GraspControl-v0", num_envs, **kwargs)
 
 
 def make_vec(
@@ -52,18 +119,120 @@ def make_vec(
             ``context="spawn"``, ``shared_memory=False``).
         **kwargs: env kwargs.
     """
-    register_envs()
-    entry = gym.spec(env_id).entry_point
-    env_cls = gym.envs.registration.load_env_creator(entry) if isinstance(entry, str) else entry
-    vk: dict[str, Any] = {"autoreset_mode": env_cls.metadata["autoreset_mode"]}
+    vk: dict[str, Any] = {"autoreset_mode": declared_autoreset_mode(env_id)}
     if vectorization_mode == "async":
-        # Forking a process that has already rendered (EGL, Mesa's threads) can hang the
-        # child; spawned workers start clean, at the price of importing affsim once each.
+        # affsim's renderers are fork-safe (affsim.sim.gl), but a forked worker still
+        # inherits the rest of the parent (torch's or OpenMP's threads, a GL context made
+        # outside affsim, large caches); spawned workers start clean, at the price of
+        # importing affsim once each.
         vk["context"] = "spawn"
-        # Gymnasium 1.4 reads a Text observation out of shared memory once, at
-        # construction, and then returns that stale string: send observations by pipe.
+        # Observations by pipe, as the figures in benchmarks/RESULTS.md were measured
+        # (shared memory is correct too: see InstructionText).
         vk["shared_memory"] = False
     vk.update(vector_kwargs or {})
     return gym.make_vec(
         env_id, num_envs=num_envs, vectorization_mode=vectorization_mode, vector_kwargs=vk, **kwargs
     )
+
+
+class InstructionText(spaces.Text):
+    """The instruction's Text space, equal to a plain ``Text`` and readable through shared memory.
+
+    Gymnasium 1.4's ``AsyncVectorEnv(shared_memory=True)`` (its default)
+    calls ``read_from_shared_memory`` once, at construction, and returns that
+    object after every ``reset``/``step``.  For a ``Box`` the object is a
+    numpy view of the buffer, so it follows the workers' writes; for a
+    ``Text`` it is a tuple of strings decoded from the still-empty buffer, so
+    every instruction reads as ``max_length`` copies of the charset's first
+    character ("000...").  The workers write correctly; only that read is
+    stale.  This subclass reads as a :class:`SharedTexts` view that decodes
+    on access (and deep-copies, as ``copy=True`` does, to a plain tuple).
+    """
+
+
+class SharedTexts(Sequence):
+    """A live, read-only view of the strings of a batched Text in shared memory."""
+
+    def __init__(self, space: spaces.Text, shared_memory: Any, n: int) -> None:
+        self._space, self._memory, self._n = space, shared_memory, n
+
+    def decode(self) -> tuple[str, ...]:
+        """The strings now in the buffer."""
+        return _read_text(self._space, self._memory, n=self._n)
+
+    def __getitem__(self, index):
+        return self.decode()[index]
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, SharedTexts):
+            other = other.decode()
+        return isinstance(other, tuple | list) and self.decode() == tuple(other)
+
+    __hash__ = None  # type: ignore[assignment]  # the contents change
+
+    def __repr__(self) -> str:
+        return f"SharedTexts({self.decode()!r})"
+
+    def __copy__(self) -> tuple[str, ...]:
+        return self.decode()
+
+    def __deepcopy__(self, memo: dict) -> tuple[str, ...]:
+        return self.decode()
+
+    def __reduce__(self):
+        return (tuple, (self.decode(),))
+
+
+_read_text = read_from_shared_memory.dispatch(spaces.Text)
+
+
+@read_from_shared_memory.register(InstructionText)
+def _read_instruction_text(space: InstructionText, shared_memory: Any, n: int = 1) -> SharedTexts:
+    return SharedTexts(space, shared_memory, n)
+
+
+_warned_next_step = False
+
+
+def warn_if_next_step(env: gym.Env) -> None:
+    """Warn once per process when a one-step env is built by a next-step vector env.
+
+    Gymnasium's ``SyncVectorEnv``/``AsyncVectorEnv`` default to next-step
+    autoreset: after a one-step episode the next ``step`` is a reset that
+    ignores the action (reward 0, no ``success``).  The vector env is found
+    on the constructor's call stack (its ``__init__`` sets ``autoreset_mode``
+    before it makes the envs); async workers are not checked, the parent's
+    probe env is.
+    """
+    global _warned_next_step
+    if _warned_next_step or env.metadata.get("autoreset_mode") != AutoresetMode.SAME_STEP:
+        return
+    inits = {c.__init__.__code__ for c in (gym.vector.SyncVectorEnv, gym.vector.AsyncVectorEnv)}
+    frame, level = sys._getframe(1), 2  # level: warnings' stacklevel of ``frame``
+    for _ in range(30):
+        if frame is None:
+            return
+        if frame.f_code in inits:
+            owner = frame.f_locals.get("self")
+            if getattr(owner, "autoreset_mode", None) != AutoresetMode.NEXT_STEP:
+                return
+            # Point the warning at the first caller outside gymnasium (the user's line).
+            gym_dir = os.path.dirname(gym.__file__)
+            while frame is not None and frame.f_code.co_filename.startswith(gym_dir):
+                frame, level = frame.f_back, level + 1
+            _warned_next_step = True
+            warnings.warn(
+                f"{type(env).__name__} episodes are one step long, but this "
+                f"{type(owner).__name__} uses autoreset_mode=NEXT_STEP, so every other "
+                "step() is a reset that ignores its action (reward 0, no 'success' in "
+                "info).  Use gym.make_vec(id, n) with no vectorization_mode, "
+                "envs.make_vec(id, n, mode), or pass vector_kwargs={'autoreset_mode': "
+                "gym.vector.AutoresetMode.SAME_STEP}.",
+                UserWarning,
+                stacklevel=level,
+            )
+            return
+        frame, level = frame.f_back, level + 1

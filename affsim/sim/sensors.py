@@ -8,8 +8,10 @@ fixed ``n_points``.  Table and gripper pixels are dropped by segmentation.
 Labels come from the segmentation too: a pixel shows one visual geom, and
 each visual geom is one part, so labels are exact at part borders.
 
-The renderer is created on first use and dropped when pickled, so a sensor
-(or a scene holding one) can be sent to a subprocess.
+The renderer is created on first use, in the process that renders, and
+dropped when pickled, so a sensor (or a scene holding one) can be sent to a
+subprocess; it is closed before any fork (see :mod:`affsim.sim.gl`), so a
+process that has rendered can fork workers that render too.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import mujoco
 import numpy as np
 
 from affsim.pointcloud import farthest_point_sample
+from affsim.sim.gl import RendererSlot
 from affsim.sim.scene import MAX_CAMERAS, Scene
 
 SAMPLERS = ("fps", "voxel", "random")
@@ -95,8 +98,7 @@ class PointCloudSensor:
 
     def __init__(self, cfg: CameraConfig = CameraConfig()) -> None:
         self.cfg = cfg
-        self._renderer: mujoco.Renderer | None = None
-        self._model: mujoco.MjModel | None = None
+        self._slot = RendererSlot()
 
     def __getstate__(self) -> dict:
         return {"cfg": self.cfg}
@@ -105,17 +107,10 @@ class PointCloudSensor:
         self.__init__(state["cfg"])
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-        self._renderer = None
-        self._model = None
+        self._slot.close()
 
     def _render_ctx(self, model: mujoco.MjModel) -> mujoco.Renderer:
-        if self._renderer is None or self._model is not model:
-            self.close()
-            self._renderer = mujoco.Renderer(model, self.cfg.height, self.cfg.width)
-            self._model = model
-        return self._renderer
+        return self._slot.get(model, self.cfg.height, self.cfg.width)
 
     def viewpoints(self, scene: Scene, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """Camera positions (K, 3) on a sphere around the object, and its centre."""
