@@ -1,8 +1,11 @@
 """``make demo``: the benchmark loop on the embedded defaults, in a few minutes.
 
 instruction -> 3D affordance segmentation -> physical action -> task success,
-for the committed default models (``model/checkpoints``), a random predictor
-and the ground-truth oracle, on held-out procedural objects.  Writes a report
+for the committed default models (``model/checkpoints``), a random predictor,
+the informed references (whole object, category prior) and the ground-truth
+oracle, on held-out procedural objects, plus the real 3D AffordanceNet shapes
+(``../shared/data/real/affordancenet``, evaluation only, a few questions per
+pair) when they are present.  Writes a report
 folder (``index.md`` with the tables, PNG pictures of predicted vs true
 regions and of executed grasps) and prints the tables.
 
@@ -20,13 +23,14 @@ import numpy as np
 from tqdm import tqdm
 
 from affsim.io import atomic_path, write_text
-from benchmarks import segmentation, tasks
+from benchmarks import real_shapes, segmentation, tasks
 
 
 @dataclass(frozen=True)
 class DemoConfig:
     out: str = "reports/demo"
     seg_items: int = 32  # items per segmentation setting
+    real_questions: int = 4  # questions per real (shape, affordance) pair (the suite asks all)
     episodes: int = 8  # episodes per (env, policy)
     pictures: int = 4  # predicted-vs-true pictures
     grasps: int = 2  # executed-grasp pictures
@@ -111,7 +115,11 @@ def run(cfg: DemoConfig) -> Path:
     objects_index = objects_demo(ObjectsConfig(out=out / "objects"))
     steps.update()
     seg_cfg = segmentation.SuiteConfig(
-        shapes_per_category=2, items=cfg.seg_items, out=str(out / "segmentation"), results=False
+        shapes_per_category=2,
+        items=cfg.seg_items,
+        out=str(out / "segmentation"),
+        results=False,
+        real_questions=cfg.real_questions,
     )
     data = segmentation.ensure_eval_data(seg_cfg)
     seg = segmentation.run(seg_cfg, progress=False)
@@ -140,8 +148,12 @@ def run(cfg: DemoConfig) -> Path:
         "",
         "## Segmentation",
         "",
-        segmentation.to_markdown(seg),
+        segmentation.to_markdown({k: v for k, v in seg.items() if k != "real"}),
         "",
+    ]
+    if seg.get("real"):
+        lines += ["## Real 3D AffordanceNet shapes", "", real_shapes.to_markdown(seg["real"]), ""]
+    lines += [
         "## Task success",
         "",
         tasks.to_markdown(task),
@@ -173,8 +185,16 @@ def main(argv=None) -> None:
     p.add_argument("--out", default=DemoConfig.out)
     p.add_argument("--episodes", type=int, default=DemoConfig.episodes)
     p.add_argument("--seg-items", type=int, default=DemoConfig.seg_items)
+    p.add_argument("--real-questions", type=int, default=DemoConfig.real_questions)
     a = p.parse_args(argv)
-    run(DemoConfig(out=a.out, episodes=a.episodes, seg_items=a.seg_items))
+    run(
+        DemoConfig(
+            out=a.out,
+            episodes=a.episodes,
+            seg_items=a.seg_items,
+            real_questions=a.real_questions,
+        )
+    )
 
 
 if __name__ == "__main__":
