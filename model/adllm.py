@@ -26,8 +26,9 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from affsim.vocab import NUM_AFFORDANCES
 from model.backbones.point_bert import PointBertConfig, PointBertEncoder
-from model.llm import LlmConfig, load_llm
+from model.llm import SYSTEM_PROMPT, LlmConfig, load_llm
 from model.rops import PointSegmenter, SegmenterConfig, mlp
 from model.state import load_parts_state_dict, parts_state_dict
 
@@ -42,21 +43,31 @@ class AdllmConfig:
     llm: LlmConfig = field(default_factory=LlmConfig)
     point_encoder: PointBertConfig = field(default_factory=PointBertConfig)
     segmenter: SegmenterConfig = field(default_factory=SegmenterConfig)
+    # The chat's system message; None keeps the chat template's own default.
+    system_prompt: str | None = SYSTEM_PROMPT
+    # An 18-way affordance classifier on the <AFF> prompt token, trained beside
+    # the mask (see AffordanceLLM); only a training signal, never read at inference.
+    affordance_head: bool = True
 
     def to_dict(self) -> dict:
         return {
             "llm": self.llm.to_dict(),
             "point_encoder": asdict(self.point_encoder),
             "segmenter": self.segmenter.to_dict(),
+            "system_prompt": self.system_prompt,
+            "affordance_head": self.affordance_head,
         }
 
     @classmethod
     def from_dict(cls, d: dict) -> AdllmConfig:
+        """A stored config; keys it lacks predate their field (legacy values)."""
         pe = dict(d["point_encoder"])
         return cls(
             llm=LlmConfig.from_dict(d["llm"]),
             point_encoder=PointBertConfig(**pe),
-            segmenter=SegmenterConfig(**d["segmenter"]),
+            segmenter=SegmenterConfig.from_dict(d["segmenter"]),
+            system_prompt=d.get("system_prompt"),
+            affordance_head=bool(d.get("affordance_head", False)),
         )
 
 
@@ -68,11 +79,15 @@ class AdllmOutput:
         mask_logits: (B, N).
         text_loss: scalar cross-entropy of the answer tokens (None without answers).
         aff_hidden: (B, H) the <AFF> hidden states.
+        affordance_logits: (B, 18) the affordance head's logits (None without it).
+        dense_logits: (B, N, 18) the segmenter's dense label logits (None without).
     """
 
     mask_logits: torch.Tensor
     text_loss: torch.Tensor | None
     aff_hidden: torch.Tensor
+    affordance_logits: torch.Tensor | None = None
+    dense_logits: torch.Tensor | None = None
 
 
 class AffordanceLLM(nn.Module):
@@ -93,11 +108,21 @@ class AffordanceLLM(nn.Module):
         self.projector = mlp(self.point_encoder.out_dim, h, h)
         self.segmenter = PointSegmenter(cfg.segmenter)
         self.aff_proj = mlp(h, h, cfg.segmenter.decoder_dim)
+        # Why a classifier on the prompt: the answer before <AFF> ("Sure, it
+        # is") is the same for every question, so the answer loss teaches the
+        # <AFF> state nothing about the question, and early in training the
+        # mask loss is met as well by one mask per shape (the union of its
+        # regions).  The pretrained LLM's <AFF> states differ by 1-2% between
+        # questions; this head gives LoRA, the <AFF> row and the projection a
+        # direct signal to carry the asked affordance into the prompt.
+        self.affordance_head = (
+            nn.Linear(cfg.segmenter.decoder_dim, NUM_AFFORDANCES) if cfg.affordance_head else None
+        )
         self.to(device)
         tok = self.bundle.tokenizer
-        before, after = self.bundle.chat_prompt(f"{POINT_PLACEHOLDER}\n{{q}}").split(
-            POINT_PLACEHOLDER
-        )
+        before, after = self.bundle.chat_prompt(
+            f"{POINT_PLACEHOLDER}\n{{q}}", system=cfg.system_prompt
+        ).split(POINT_PLACEHOLDER)
         if "{q}" not in after:
             raise ValueError("the chat template moved the question before the point tokens")
         self._prefix_ids = self._ids(before)
@@ -115,12 +140,15 @@ class AffordanceLLM(nn.Module):
     @property
     def trained_parts(self) -> dict[str, nn.Module]:
         """The non-LLM modules that training updates, by checkpoint prefix."""
-        return {
+        parts = {
             "point_encoder": self.point_encoder,
             "projector": self.projector,
             "segmenter": self.segmenter,
             "aff_proj": self.aff_proj,
         }
+        if self.affordance_head is not None:
+            parts["affordance_head"] = self.affordance_head
+        return parts
 
     def parameters_to_train(self) -> list[nn.Parameter]:
         params = [p for m in self.trained_parts.values() for p in m.parameters()]
@@ -195,8 +223,16 @@ class AffordanceLLM(nn.Module):
         targets = lab[:, 1:]
         pick = targets != IGNORE
         text_loss = F.cross_entropy(self.bundle.logits(hidden[:, :-1][pick]).float(), targets[pick])
-        logits = self.segmenter(xyz, self.aff_proj(aff_hidden.to(xyz.dtype))[:, None])
-        return AdllmOutput(mask_logits=logits, text_loss=text_loss, aff_hidden=aff_hidden)
+        prompt = self.aff_proj(aff_hidden.to(xyz.dtype))
+        seg = self.segmenter.segment(xyz, prompt[:, None])
+        aff_logits = None if self.affordance_head is None else self.affordance_head(prompt)
+        return AdllmOutput(
+            mask_logits=seg.mask_logits,
+            text_loss=text_loss,
+            aff_hidden=aff_hidden,
+            affordance_logits=aff_logits,
+            dense_logits=seg.dense_logits,
+        )
 
     @torch.no_grad()
     def answer(

@@ -56,7 +56,7 @@ def build_model(kind: str, model_config: dict, *, device: torch.device | str = "
     if kind == "rops":
         from model.rops import RopsModel, SegmenterConfig
 
-        return RopsModel(SegmenterConfig(**model_config)).to(device)
+        return RopsModel(SegmenterConfig.from_dict(model_config)).to(device)
     if kind in ("openad", "closed_set"):
         from model.baselines import CLASS_TEXTS, BaselineConfig, build_baseline
         from model.rops import TEXT_DIM

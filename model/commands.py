@@ -71,6 +71,40 @@ def add_train(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--categories", default="", help="comma list to train on (default: all)")
     p.add_argument("--points", type=int, default=1024, help="points per training cloud (0: all)")
     p.add_argument("--text-weight", type=float, default=1.0)
+    p.add_argument(
+        "--affordance-weight",
+        type=float,
+        default=0.5,
+        help="adllm: weight of the <AFF> affordance classifier (0: none)",
+    )
+    p.add_argument(
+        "--dense-weight",
+        type=float,
+        default=1.0,
+        help="rops/adllm: weight of the backbone's dense label head (0: none)",
+    )
+    p.add_argument("--llm-lr-scale", type=float, default=1.0, help="adllm: lr factor of LoRA/<AFF>")
+    p.add_argument(
+        "--backbone-lr-scale", type=float, default=1.0, help="adllm: lr factor of the backbone"
+    )
+    p.add_argument(
+        "--freeze-backbone", action="store_true", help="adllm IRAS: keep the ROPS backbone fixed"
+    )
+    p.add_argument(
+        "--no-prior-init", action="store_true", help="start the mask logits at 0, not the prior"
+    )
+    p.add_argument("--no-augment", action="store_true", help="no rotation/scale/jitter/density")
+    p.add_argument(
+        "--free-rotation",
+        type=float,
+        default=0.25,
+        help="share of training clouds given a random 3D rotation (the rest: about z)",
+    )
+    p.add_argument(
+        "--system-prompt",
+        default=None,
+        help="the chat's system message (default: 3D-ADLLM's short one; 'template': the LLM's own)",
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--eval-every", type=int, default=200)
     p.add_argument("--val-items", type=int, default=128)

@@ -44,7 +44,8 @@ class Batch:
         points: (B, N, 3) float32, normalised.
         mask: (B, N) float32 ground-truth region of the asked affordance (or part).
         soft: (B, N) float32 soft ground truth (equal to ``mask`` for ROPS).
-        labels: (B, N, 18) float32 every affordance of every point (zeros for ROPS).
+        labels: (B, N, 18) float32 every affordance of every point (zeros for
+            ROPS items read without labels).
         affordance: (B,) long vocab index of the asked affordance, -1 for ROPS.
         texts: B questions (IRAS) or referring expressions (ROPS).
         answers: B target answers ("Sure, it is <AFF>."; "" for ROPS).
@@ -89,7 +90,10 @@ def collate(items: Sequence[IrasItem | RopsItem]) -> Batch:
         answers = [it.answer for it in items]
     else:
         soft = mask.clone()
-        labels = torch.zeros(*mask.shape, vocab.NUM_AFFORDANCES)
+        if all(it.labels is not None for it in items):
+            labels = torch.from_numpy(np.stack([it.labels for it in items])).float()
+        else:
+            labels = torch.zeros(*mask.shape, vocab.NUM_AFFORDANCES)
         affordance = torch.full((len(items),), NO_AFFORDANCE, dtype=torch.long)
         texts = [it.expression for it in items]
         answers = ["" for _ in items]
@@ -136,22 +140,40 @@ def unbalanced_factors(counts: np.ndarray) -> np.ndarray:
     return np.nan_to_num(w, nan=fill).astype(np.float32)
 
 
-def subsample_items(items: Sequence[IrasItem | RopsItem], n: int, rng: np.random.Generator) -> list:
+def subsample_items(
+    items: Sequence[IrasItem | RopsItem],
+    n: int,
+    rng: np.random.Generator,
+    density: float = 0.0,
+) -> list:
     """Each item restricted to ``n`` of its points, drawn without replacement.
 
     Training runs at a lower resolution than the datasets' clouds for speed;
     every per-point array of an item (points, mask, soft, labels) is cut the
     same way.  Items with at most ``n`` points are returned unchanged.
+
+    Args:
+        density: 0 draws uniformly; above 0 the draw follows a density
+            gradient of that strength (:func:`model.augment.density_weights`),
+            an augmentation.
     """
+    from model.augment import density_weights
+
     out = []
     for it in items:
         if n <= 0 or len(it.points) <= n:
             out.append(it)
             continue
-        idx = np.sort(rng.choice(len(it.points), size=n, replace=False))
+        if density > 0:
+            w = density_weights(it.points, density, rng)
+            idx = np.sort(rng.choice(len(it.points), size=n, replace=False, p=w))
+        else:
+            idx = np.sort(rng.choice(len(it.points), size=n, replace=False))
         fields = {"points": it.points[idx], "mask": it.mask[idx]}
         if isinstance(it, IrasItem):
-            fields.update(soft=it.soft[idx], labels=it.labels[idx])
+            fields.update(soft=it.soft[idx])
+        if it.labels is not None:
+            fields.update(labels=it.labels[idx])
         out.append(replace(it, **fields))
     return out
 

@@ -6,7 +6,28 @@ text feature for ROPS); the keys are the dense per-point features of the point
 backbone with a positional encoding of their coordinates.  Each layer lets the
 tokens attend to the points and the points attend back, so the point features
 become instruction-specific; the mask logit of a point is the dot product of
-the refined mask query with its refined feature.
+the refined mask query with its refined feature, plus two terms:
+
+* **a direct term** ``<W_q prompt, MLP(feature_i)>``: the prompt read against
+  each point's backbone feature before attention mixes the points.  Without it
+  the mask path did not start: overfitting 512 ROPS items of three categories
+  (batch 8, 1024 points), the two-way decoder alone kept its mask loss flat at
+  the prior for 200 steps at lr 3e-3 while a dense label head on the same
+  backbone features fell from 0.63 to 0.03 BCE (the features were good, the
+  decoder could not read them), and at lr 1e-3 it left the plateau only after
+  ~70 steps; with the direct term the mask IoU was 0.45 at step 100 and 0.71
+  at step 200.  Our reading: every point's feature in the two-way layers gets
+  the same token mixture added and is then layer-normalised, so at the start
+  the final keys differ little between points and the query's gradient mostly
+  moves the overall level.
+* **a learned bias**: asked regions cover a minority of the points (about a
+  fifth on the procedural library), so logits that start around 0 first spend
+  their steps on "predict nothing" (BCE falls, Dice does not).  The trainer
+  sets the bias to the log-odds of the training data's region share before
+  the first step (:meth:`AffordanceDecoder.set_prior`).
+
+Both are switched by the config (``direct``, ``logit_bias``); checkpoints
+written before them have neither.
 """
 
 from __future__ import annotations
@@ -28,6 +49,8 @@ class AffordanceDecoderConfig:
     heads: int = 4  # attention heads
     mlp_dim: int = 256  # hidden width of the token MLP
     fourier_features: int = 32  # frequencies of the coordinate encoding
+    logit_bias: bool = True  # a learned bias on the logits (see the module docstring)
+    direct: bool = True  # the direct prompt . feature term (see the module docstring)
 
     def __post_init__(self) -> None:
         for name in ("point_dim", "dim", "depth", "heads", "mlp_dim", "fourier_features"):
@@ -109,6 +132,23 @@ class AffordanceDecoder(nn.Module):
         self.final_norm = nn.LayerNorm(d)
         self.query_head = nn.Sequential(nn.Linear(d, d), nn.GELU(), nn.Linear(d, d))
         self.point_head = nn.Sequential(nn.Linear(d, d), nn.GELU(), nn.Linear(d, d))
+        if cfg.direct:
+            self.direct_query = nn.Linear(d, d)
+            self.direct_key = nn.Sequential(nn.Linear(cfg.point_dim, d), nn.GELU(), nn.Linear(d, d))
+        # A buffer when disabled, so the forward pass is one code path.
+        if cfg.logit_bias:
+            self.logit_bias = nn.Parameter(torch.zeros(()))
+        else:
+            self.register_buffer("logit_bias", torch.zeros(()), persistent=False)
+
+    @torch.no_grad()
+    def set_prior(self, share: float) -> None:
+        """Start the logits at the log-odds of a region share in (0, 1)."""
+        if not self.cfg.logit_bias:
+            raise ValueError("this decoder has no logit bias (AffordanceDecoderConfig.logit_bias)")
+        if not 0.0 < share < 1.0:
+            raise ValueError(f"a region share must be in (0, 1), got {share!r}")
+        self.logit_bias.fill_(math.log(share / (1.0 - share)))
 
     def forward(
         self, point_feats: torch.Tensor, xyz: torch.Tensor, prompt: torch.Tensor
@@ -126,4 +166,8 @@ class AffordanceDecoder(nn.Module):
         tokens = self.final_norm(tokens + self.final_attn(q, k, points, need_weights=False)[0])
         query = self.query_head(tokens[:, 0])  # (B, D)
         keys = self.point_head(points)  # (B, N, D)
-        return torch.einsum("bd,bnd->bn", query, keys) / math.sqrt(self.cfg.dim)
+        logits = torch.einsum("bd,bnd->bn", query, keys)
+        if self.cfg.direct:
+            direct_q = self.direct_query(prompt.mean(dim=1))  # (B, D)
+            logits = logits + torch.einsum("bd,bnd->bn", direct_q, self.direct_key(point_feats))
+        return logits / math.sqrt(self.cfg.dim) + self.logit_bias

@@ -78,6 +78,12 @@ AFF_TOKEN = "<AFF>"
 ANSWER = "Sure, it is <AFF>."
 """The assistant answer the model is trained to give (3D-AffordanceLLM)."""
 
+SYSTEM_PROMPT = "Find the part."
+"""3D-ADLLM's default system message.  The chat prefix before the point tokens
+is 12 tokens with it and 24 with SmolLM2's default ("You are a helpful AI
+assistant named SmolLM, trained by Hugging Face"), which says nothing about
+the task and costs every training step."""
+
 PAD_TOKEN = "<pad>"
 """Added only when a tokenizer has no pad token of its own."""
 
@@ -597,18 +603,27 @@ class LlmBundle:
 
     # -- text
 
-    def chat_prompt(self, user_text: str) -> str:
+    def chat_prompt(self, user_text: str, system: str | None = None) -> str:
         """The chat template applied to one user turn, with the generation prompt.
 
-        For SmolLM2 this includes its default system prompt.  A tokenizer without
-        a chat template falls back to ``"User: ...\\nAssistant:"``.
+        Args:
+            user_text: the user's turn.
+            system: a system message; ``None`` keeps the template's default
+                (for SmolLM2 a 20-token "You are a helpful AI assistant named
+                SmolLM, ..."), which costs every training step those tokens.
+
+        A tokenizer without a chat template falls back to ``"User: ...\\nAssistant:"``
+        (with the system text on a line before it, if given).
         """
         messages = [{"role": "user", "content": user_text}]
+        if system is not None:
+            messages.insert(0, {"role": "system", "content": system})
         if getattr(self.tokenizer, "chat_template", None):
             return self.tokenizer.apply_chat_template(
                 messages, tokenize=False, add_generation_prompt=True
             )
-        return f"User: {user_text}\nAssistant:"
+        head = f"{system}\n" if system else ""
+        return f"{head}User: {user_text}\nAssistant:"
 
     def tokenize(self, text: str) -> torch.Tensor:
         """Token ids of ``text`` as a (T,) long tensor on the model's device.

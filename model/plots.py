@@ -11,11 +11,19 @@ import matplotlib.pyplot as plt
 
 from affsim.io import atomic_path
 
-LOSS_KEYS = ("loss", "mask", "text", "labels", "question")
+LOSS_KEYS = ("loss", "mask", "text", "affordance", "dense", "labels", "question")
+VAL_KEYS = (
+    "val_miou_c",
+    "val_miou_i",
+    "val_swapped_miou_i",
+    "val_overlap",
+    "val_overlap_gt",
+)
 
 
 def plot_metrics(rows: list[dict], out_dir: str | Path) -> list[Path]:
-    """Write ``loss.png`` (training losses) and ``val.png`` (validation IoUs).
+    """Write ``loss.png`` (training losses) and ``val.png`` (validation IoUs and
+    the question-sensitivity overlaps).
 
     Args:
         rows: metrics log lines, each with a ``step``.
@@ -28,7 +36,7 @@ def plot_metrics(rows: list[dict], out_dir: str | Path) -> list[Path]:
     written = []
     for name, keys, ylabel in (
         ("loss.png", LOSS_KEYS, "training loss"),
-        ("val.png", ("val_miou_c", "val_miou_i"), "validation mIoU"),
+        ("val.png", VAL_KEYS, "validation mIoU / mask overlap"),
     ):
         series = {k: [(r["step"], r[k]) for r in rows if k in r and r[k] is not None] for k in keys}
         series = {k: v for k, v in series.items() if v}

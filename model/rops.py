@@ -4,6 +4,15 @@ The point backbone f_PB and the Affordance Decoder f_AFD learn to segment the
 part that a referring expression names ("the handle of the mug"), prompted by
 the frozen sentence embedding of the expression instead of an LLM hidden state.
 Stage 2 (IRAS) starts its backbone and decoder from these weights.
+
+Beside the referred part's mask, the segmenter can carry a dense head: a linear
+map from the backbone's per-point features to the 18 affordance labels of
+every point, trained with BCE (``dense_head``).  One referred part per sample
+is a sparse signal for a backbone that starts from random weights: on all 23
+categories the mask loss alone sat on the "predict nothing" plateau for
+hundreds of steps.  The dense head supervises every point of every cloud, and
+the labels it learns are the regions stage 2 asks about; it is a training
+signal only, the mask still comes from the decoder and its prompt.
 """
 
 from __future__ import annotations
@@ -13,6 +22,7 @@ from dataclasses import asdict, dataclass, field
 import torch
 from torch import nn
 
+from affsim.vocab import NUM_AFFORDANCES
 from model.backbones import build_backbone
 from model.decoder import AffordanceDecoder, AffordanceDecoderConfig
 
@@ -28,9 +38,33 @@ class SegmenterConfig:
     decoder_dim: int = 128  # width inside the decoder
     decoder_depth: int = 2  # two-way layers
     decoder_heads: int = 4
+    # A learned bias on the mask logits, started at the region prior (see
+    # model.decoder); checkpoints written before it existed have none.
+    logit_bias: bool = True
+    # A per-point affordance-label head on the backbone (see the module docstring).
+    dense_head: bool = True
+    # The decoder's direct prompt . feature term (model.decoder).
+    direct: bool = True
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> SegmenterConfig:
+        """A stored config; a field it lacks predates that field and takes the
+        value that reproduces the architecture it was written with."""
+        return cls(**{**LEGACY_SEGMENTER, **d})
+
+
+LEGACY_SEGMENTER = {"logit_bias": False, "dense_head": False, "direct": False}
+
+
+@dataclass(frozen=True, eq=False)
+class SegmenterOutput:
+    """Mask logits (B, N) and, with a dense head, label logits (B, N, 18)."""
+
+    mask_logits: torch.Tensor
+    dense_logits: torch.Tensor | None
 
 
 class PointSegmenter(nn.Module):
@@ -45,12 +79,42 @@ class PointSegmenter(nn.Module):
                 dim=cfg.decoder_dim,
                 depth=cfg.decoder_depth,
                 heads=cfg.decoder_heads,
+                logit_bias=cfg.logit_bias,
+                direct=cfg.direct,
             )
         )
+        self.dense = nn.Linear(self.backbone.out_dim, NUM_AFFORDANCES) if cfg.dense_head else None
+        self.backbone_frozen = False
+
+    def freeze_backbone(self) -> None:
+        """Stop training the backbone: no gradients, BatchNorm statistics fixed,
+        and its forward pass runs without building a graph (a cheaper step)."""
+        self.backbone_frozen = True
+        self.backbone.requires_grad_(False)
+        self.backbone.eval()
+
+    def train(self, mode: bool = True) -> PointSegmenter:
+        super().train(mode)
+        if self.backbone_frozen:
+            self.backbone.eval()
+        return self
+
+    def segment(self, xyz: torch.Tensor, prompt: torch.Tensor) -> SegmenterOutput:
+        """Mask logits for xyz (B, N, 3) normalised and prompt (B, P, decoder_dim),
+        and the dense head's label logits (None without the head, or frozen)."""
+        if self.backbone_frozen:
+            with torch.no_grad():
+                feats = self.backbone(xyz)
+        else:
+            feats = self.backbone(xyz)
+        dense = None
+        if self.dense is not None and not self.backbone_frozen:
+            dense = self.dense(feats)
+        return SegmenterOutput(self.decoder(feats, xyz, prompt), dense)
 
     def forward(self, xyz: torch.Tensor, prompt: torch.Tensor) -> torch.Tensor:
         """Mask logits: xyz (B, N, 3) normalised, prompt (B, P, decoder_dim) -> (B, N)."""
-        return self.decoder(self.backbone(xyz), xyz, prompt)
+        return self.segment(xyz, prompt).mask_logits
 
 
 def mlp(d_in: int, d_hidden: int, d_out: int) -> nn.Sequential:
@@ -70,5 +134,9 @@ class RopsModel(nn.Module):
         self.segmenter = PointSegmenter(cfg)
         self.text_proj = mlp(TEXT_DIM, cfg.decoder_dim, cfg.decoder_dim)
 
+    def segment(self, xyz: torch.Tensor, text_features: torch.Tensor) -> SegmenterOutput:
+        """Mask and dense logits (see :meth:`PointSegmenter.segment`)."""
+        return self.segmenter.segment(xyz, self.text_proj(text_features)[:, None])
+
     def forward(self, xyz: torch.Tensor, text_features: torch.Tensor) -> torch.Tensor:
-        return self.segmenter(xyz, self.text_proj(text_features)[:, None])
+        return self.segment(xyz, text_features).mask_logits

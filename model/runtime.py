@@ -7,7 +7,10 @@ the validation loop and :class:`model.predictor.AffordancePredictor` share it:
 kind        input                            loss
 =========== ================================ =====================================
 rops        points + text features           mask loss on the referred part
+                                             + dense label head (BCE, 18 labels)
 adllm       points + question (the LLM)      answer cross-entropy + weighted mask
+                                             + affordance classifier on <AFF> (CE)
+                                             + dense label head (BCE)
 openad      points + text features           weighted mask loss
 closed_set  points + text features           weighted mask + 18 label maps (BCE)
                                              + question classifier (CE)
@@ -34,6 +37,8 @@ class LossWeights:
 
     mask: float = 1.0  # weight of the mask loss
     text: float = 1.0  # weight of the answer cross-entropy (adllm)
+    affordance: float = 0.0  # weight of the <AFF> affordance classifier (adllm; 0: off)
+    dense: float = 0.0  # weight of the segmenter's dense label head (rops, adllm; 0: off)
     mask_kind: MaskLoss = "bce+dice"  # "bce+dice", "bce" (BCE only) or "dice" (Dice only)
 
 
@@ -69,9 +74,15 @@ class ModelRuntime:
         if affordance_weights is not None and self.kind != "rops":
             sample_w = affordance_weights.to(x)[batch.affordance]
         terms: dict[str, torch.Tensor] = {}
+        dense = None
         if self.kind == "adllm":
             out = self.model(x, batch.texts)
+            dense = out.dense_logits
             terms["text"] = w.text * out.text_loss
+            if w.affordance > 0 and out.affordance_logits is not None:
+                terms["affordance"] = w.affordance * F.cross_entropy(
+                    out.affordance_logits.float(), batch.affordance
+                )
             logits = out.mask_logits
         elif self.kind == "closed_set":
             labels = self.model.label_logits(x)
@@ -79,9 +90,16 @@ class ModelRuntime:
             terms["labels"] = F.binary_cross_entropy_with_logits(labels, batch.labels)
             terms["question"] = F.cross_entropy(question, batch.affordance)
             logits = self.model.combine(labels, question)
+        elif self.kind == "rops":
+            seg = self.model.segment(x, self._text(batch.texts, x))
+            logits, dense = seg.mask_logits, seg.dense_logits
         else:
             logits = self.model(x, self._text(batch.texts, x))
         terms["mask"] = w.mask * mask_loss(logits, batch.mask, sample_w, w.mask_kind)
+        if w.dense > 0 and dense is not None:
+            terms["dense"] = w.dense * F.binary_cross_entropy_with_logits(
+                dense.float(), batch.labels
+            )
         total = sum(terms.values())
         return total, {k: float(v.detach()) for k, v in terms.items()}
 

@@ -23,9 +23,10 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from affsim.dataset.reader import IrasDataset, RopsDataset
+from affsim.dataset.reader import IrasDataset, IrasItem, RopsDataset
 from affsim.io import write_text
 from model import metrics
+from model.augment import NO_AUGMENT, AugmentConfig, augment_items
 from model.checkpoint import (
     build_model,
     load_checkpoint,
@@ -64,10 +65,14 @@ class TrainResult:
 def model_config(cfg: TrainConfig) -> dict:
     """The model config (checkpoint ``model_config``) a run trains."""
     seg = {"backbone": cfg.backbone_name, "backbone_overrides": dict(cfg.backbone_overrides)}
+    if cfg.kind in ("rops", "adllm"):
+        seg.update(logit_bias=True, dense_head=cfg.dense_weight > 0, direct=True)
     if cfg.kind == "rops":
         return seg
     if cfg.kind == "adllm":
         return {
+            "system_prompt": cfg.system_prompt,
+            "affordance_head": cfg.affordance_weight > 0,
             "llm": {
                 "backend": cfg.llm,
                 "num_layers": cfg.llm_layers or None,
@@ -150,7 +155,42 @@ def _build(cfg: TrainConfig, device: torch.device) -> ModelRuntime:
         load_parts_state_dict(
             {"segmenter": model.segmenter}, state, what=f"ROPS checkpoint {cfg.init_from}"
         )
+    if cfg.kind == "adllm" and cfg.freeze_backbone:
+        model.segmenter.freeze_backbone()
     return ModelRuntime(cfg.kind, model, encoder)
+
+
+def region_share(dataset, k: int = 512) -> float:
+    """Mean share of points inside the asked region (or part) over ``k`` items."""
+    idx = evenly_spaced(len(dataset), k)
+    shares = [float(np.mean(dataset[i].mask)) for i in idx]
+    return float(np.clip(np.mean(shares), 1e-3, 1 - 1e-3))
+
+
+def _set_prior(runtime: ModelRuntime, share: float) -> None:
+    """Start the mask logits at the region prior (model.decoder), where there is a bias."""
+    seg = getattr(runtime.model, "segmenter", None)
+    if seg is not None and seg.decoder.cfg.logit_bias:
+        seg.decoder.set_prior(share)
+
+
+def _param_groups(runtime: ModelRuntime, cfg: TrainConfig) -> list[dict]:
+    """Optimiser groups: LoRA/<AFF> rows and the point backbone may take their own
+    learning-rate factors (adllm); every other trained weight takes ``lr``."""
+    params = _trainable(runtime)
+    m = runtime.model
+    if cfg.kind != "adllm":
+        return [{"params": params, "lr": cfg.lr, "name": "all"}]
+    llm_ids = {id(p) for p in m.bundle.parameters_to_train()}
+    backbone_ids = {id(p) for p in m.segmenter.backbone.parameters()}
+    groups = {"llm": [], "backbone": [], "rest": []}
+    for p in params:
+        if not p.requires_grad:
+            continue
+        key = "llm" if id(p) in llm_ids else "backbone" if id(p) in backbone_ids else "rest"
+        groups[key].append(p)
+    scale = {"llm": cfg.llm_lr_scale, "backbone": cfg.backbone_lr_scale, "rest": 1.0}
+    return [{"params": ps, "lr": cfg.lr * scale[k], "name": k} for k, ps in groups.items() if ps]
 
 
 def _trainable(runtime: ModelRuntime) -> list[torch.nn.Parameter]:
@@ -164,16 +204,51 @@ def validate(
     runtime: ModelRuntime, dataset, indices: list[int], batch_size: int, device, points: int = 0
 ) -> dict:
     """Class- and instance-level IoU on the given validation items (threshold 0.5),
-    at the training resolution (a fixed random subset of ``points`` per item)."""
+    at the training resolution (a fixed random subset of ``points`` per item).
+
+    For IRAS items it also asks each item's cloud about another affordance of
+    its shape that the view shows (:func:`model.sensitivity.swap_affordance`)
+    and reports how far the model reads the question: ``val_overlap``, the
+    mean IoU between the two predicted masks (1.0 = the question is ignored),
+    beside ``val_overlap_gt`` for the true regions, and ``val_swapped_miou_i``,
+    the swapped masks scored against the original regions.
+    """
+    from affsim import instructions, vocab
+    from model.sensitivity import mask_overlap, swap_affordance
+
     runtime.model.eval()
     preds, gts, classes = [], [], []
+    own, swapped, swapped_gt = [], [], []
     rng = np.random.default_rng(0)
     for s in range(0, len(indices), batch_size):
-        items = subsample_items([dataset[i] for i in indices[s : s + batch_size]], points, rng)
+        chunk = indices[s : s + batch_size]
+        items = subsample_items([dataset[i] for i in chunk], points, rng)
         batch = collate(items).to(device)
-        preds.append((runtime.scores(batch.points, batch.texts) >= 0.5).cpu().numpy())
+        pred = (runtime.scores(batch.points, batch.texts) >= 0.5).cpu().numpy()
+        preds.append(pred)
         gts.append(batch.mask.bool().cpu().numpy())
         classes.append(batch.affordance.cpu().numpy())
+        if not isinstance(items[0], IrasItem):
+            continue
+        pick, texts, other_gt = [], [], []
+        for j, (i, it) in enumerate(zip(chunk, items, strict=True)):
+            present = [
+                a
+                for a in vocab.category_affordances(it.category)
+                if it.labels[:, vocab.AFFORDANCE_INDEX[a]].any()
+            ]
+            b = swap_affordance(it.affordance, present, i)
+            if b is None:
+                continue
+            pool = instructions.instructions(it.category, b, "closed", "both")
+            pick.append(j)
+            texts.append(instructions.choose(pool, None, index=i))
+            other_gt.append(it.labels[:, vocab.AFFORDANCE_INDEX[b]])
+        if pick:
+            sw = runtime.scores(batch.points[pick], texts) >= 0.5
+            own.append(pred[pick])
+            swapped.append(sw.cpu().numpy())
+            swapped_gt.append((np.stack(other_gt), gts[-1][pick]))
     if not preds:
         return {}
     counts = metrics.confusion_counts(np.concatenate(preds), np.concatenate(gts))
@@ -181,6 +256,14 @@ def validate(
     cls = np.concatenate(classes)
     if (cls >= 0).all():
         out["val_miou_c"] = metrics.class_level(counts, cls).miou
+    if own:
+        a, b = np.concatenate(own), np.concatenate(swapped)
+        other = np.concatenate([g for g, _ in swapped_gt])
+        mine = np.concatenate([g for _, g in swapped_gt])
+        out["val_overlap"] = float(mask_overlap(a, b).mean())
+        out["val_overlap_gt"] = float(mask_overlap(mine, other).mean())
+        sw_counts = metrics.confusion_counts(b, mine)
+        out["val_swapped_miou_i"] = metrics.instance_level(sw_counts).miou
     return out
 
 
@@ -230,9 +313,20 @@ def run_train(
     if cfg.stage == "iras" and cfg.unbalanced:
         counts = count_region_points(train[i] for i in range(len(train)))
         weights = torch.from_numpy(unbalanced_factors(counts)).to(device)
-    loss_w = LossWeights(text=cfg.text_weight, mask_kind=cfg.mask_loss)
-    params = _trainable(runtime)
-    opt = torch.optim.AdamW(params, lr=cfg.lr, weight_decay=cfg.weight_decay)
+    loss_w = LossWeights(
+        text=cfg.text_weight,
+        affordance=cfg.affordance_weight,
+        dense=cfg.dense_weight,
+        mask_kind=cfg.mask_loss,
+    )
+    if cfg.prior_init:
+        _set_prior(runtime, region_share(train))
+    groups = _param_groups(runtime, cfg)
+    params = [p for g in groups for p in g["params"]]
+    # foreach: one kernel per step for all tensors; the default on CPU is a
+    # Python loop over ~300 small tensors, 12% of a ROPS step when profiled.
+    opt = torch.optim.AdamW(groups, lr=cfg.lr, weight_decay=cfg.weight_decay, foreach=True)
+    augment = AugmentConfig(free_rotation=cfg.free_rotation) if cfg.augment else NO_AUGMENT
     sched = torch.optim.lr_scheduler.LambdaLR(opt, _schedule(cfg))
     ckpt = out / CHECKPOINT
     start, last_metrics = 0, {}
@@ -275,10 +369,9 @@ def run_train(
     for step in bar:
         epoch, idx = _batch_indices(len(train), cfg.batch_size, step, cfg.seed)
         train.set_epoch(epoch)
-        items = subsample_items(
-            [train[i] for i in idx], cfg.points, np.random.default_rng([cfg.seed, step])
-        )
-        batch = collate(items).to(device)
+        rng = np.random.default_rng([cfg.seed, step])
+        items = subsample_items([train[i] for i in idx], cfg.points, rng, augment.density)
+        batch = collate(augment_items(items, augment, rng)).to(device)
         runtime.model.train()
         torch.manual_seed(cfg.seed * 1_000_003 + step)
         loss, terms = runtime.losses(batch, weights, loss_w)
@@ -313,6 +406,11 @@ def config_from_args(args) -> TrainConfig:
     """The TrainConfig of parsed ``affsim train`` arguments."""
     fields = {k.replace("-", "_"): v for k, v in vars(args).items()}
     unbalanced = not fields.pop("no_unbalanced")
+    fields["prior_init"] = not fields.pop("no_prior_init", False)
+    fields["augment"] = not fields.pop("no_augment", False)
+    prompt = fields.pop("system_prompt", None)
+    if prompt is not None:
+        fields["system_prompt"] = None if prompt == "template" else prompt
     fields["views"] = tuple(v.strip() for v in fields["views"].split(",") if v.strip())
     fields["backbone_overrides"] = json.loads(fields.get("backbone_overrides") or "{}")
     fields["categories"] = tuple(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 
+from model.llm import SYSTEM_PROMPT
 from model.losses import MASK_LOSSES
 
 STAGES = ("rops", "iras")
@@ -35,6 +36,14 @@ class TrainConfig:
     mask_loss: str = "bce+dice"  # "bce+dice", or "bce" / "dice" alone (ablations)
     unbalanced: bool = True  # weigh samples by the per-affordance factor
     text_weight: float = 1.0  # weight of the answer cross-entropy
+    affordance_weight: float = 0.5  # adllm: the <AFF> affordance classifier's CE (0: no head)
+    dense_weight: float = 1.0  # rops/adllm: the backbone's dense label head's BCE (0: no head)
+    llm_lr_scale: float = 1.0  # adllm: lr factor of LoRA and the <AFF> rows
+    backbone_lr_scale: float = 1.0  # adllm: lr factor of the ROPS-initialised point backbone
+    freeze_backbone: bool = False  # adllm IRAS: keep the ROPS backbone fixed (cheaper steps)
+    prior_init: bool = True  # start the mask logits at the training data's region share
+    augment: bool = True  # rotation, scale, jitter and density (model.augment)
+    free_rotation: float = 0.25  # share of training clouds turned by a random 3D rotation
     seed: int = 0  # initialisation, data order, dropout
     eval_every: int = 200  # steps between validations (0: only at the end)
     val_items: int = 128  # validation items (evenly spaced over the val split)
@@ -45,6 +54,7 @@ class TrainConfig:
     # model shape (adllm; backbone also for the baselines)
     llm: str = "smollm2"  # "smollm2", "tiny", or a local Hugging Face folder
     llm_layers: int = 0  # keep only the first K LLM layers (0: all)
+    system_prompt: str | None = SYSTEM_PROMPT  # the chat's system message; None: the template's
     lora_rank: int = 8
     lora_alpha: int = 16
     point_groups: int = 64  # point tokens of the point encoder (+1 CLS)
@@ -73,6 +83,16 @@ class TrainConfig:
         for name in ("steps", "batch_size", "save_every", "log_every", "val_items"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        for name in ("llm_lr_scale", "backbone_lr_scale"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.dense_weight < 0:
+            raise ValueError(f"dense_weight must be >= 0, got {self.dense_weight}")
+        if self.affordance_weight < 0 or not 0.0 <= self.free_rotation <= 1.0:
+            raise ValueError(
+                f"affordance_weight must be >= 0 and free_rotation in [0, 1], got "
+                f"{self.affordance_weight}, {self.free_rotation}"
+            )
         if self.lr <= 0 or self.grad_clip <= 0:
             raise ValueError(f"lr and grad_clip must be > 0, got {self.lr}, {self.grad_clip}")
         if self.warmup_steps < 0 or self.eval_every < 0 or self.llm_layers < 0:

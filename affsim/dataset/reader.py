@@ -60,6 +60,8 @@ class RopsItem:
         mask: (N,) bool points of the part.
         expression: a referring expression ("the handle of the mug").
         category, part, shape_id, view: what was referred to.
+        labels: (N, 18) bool every affordance of every point (vocab order), the
+            dense target of a backbone's auxiliary head; None if not read.
     """
 
     points: np.ndarray
@@ -69,14 +71,23 @@ class RopsItem:
     part: str
     shape_id: str
     view: str
+    labels: np.ndarray | None = None
+
+
+SHARD_CACHE_BYTES = 2 << 30
+"""Decoded shards kept in memory per dataset.  Training draws items in random
+order, so a cache smaller than the split reloads a shard for almost every item
+(64 ms each, about 0.5 s of a batch of 8): a whole 60-shapes-per-category split
+(~0.5 GB decoded) fits."""
 
 
 class _ShardCache:
-    """Keeps the few most recently used shards in memory."""
+    """Keeps the most recently used shards in memory, up to ``max_bytes``."""
 
-    def __init__(self, root: Path, size: int = 8) -> None:
-        self.root, self.size = root, size
+    def __init__(self, root: Path, max_bytes: int = SHARD_CACHE_BYTES) -> None:
+        self.root, self.max_bytes = root, max_bytes
         self._data: OrderedDict[str, dict[str, np.ndarray]] = OrderedDict()
+        self._bytes = 0
 
     def get(self, relpath: str) -> dict[str, np.ndarray]:
         if relpath in self._data:
@@ -85,8 +96,10 @@ class _ShardCache:
         with np.load(self.root / relpath, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
         self._data[relpath] = arrays
-        if len(self._data) > self.size:
-            self._data.popitem(last=False)
+        self._bytes += sum(a.nbytes for a in arrays.values())
+        while self._bytes > self.max_bytes and len(self._data) > 1:
+            _, old = self._data.popitem(last=False)
+            self._bytes -= sum(a.nbytes for a in old.values())
         return arrays
 
 
@@ -275,7 +288,7 @@ class RopsDataset(_Base):
     def __getitem__(self, i: int) -> RopsItem:
         path, row, view, cat, pid, name = self._index[i]
         arrays = self._cache.get(path)
-        points, _, _, pids = _view_arrays(arrays, row, view)
+        points, labels, _, pids = _view_arrays(arrays, row, view)
         pool = instructions.part_expressions(cat, name)
         return RopsItem(
             points=points,
@@ -285,4 +298,5 @@ class RopsDataset(_Base):
             part=name,
             shape_id=str(arrays["shape_ids"][row]),
             view=_view_name(view),
+            labels=labels,
         )

@@ -51,3 +51,24 @@ def test_bad_config_and_prompt() -> None:
     dec = AffordanceDecoder(AffordanceDecoderConfig(point_dim=8, dim=16, heads=2))
     with pytest.raises(ValueError, match="prompt must be"):
         dec(torch.randn(1, 5, 8), torch.rand(1, 5, 3), torch.randn(1, 16))
+
+
+def test_prior_sets_the_starting_share() -> None:
+    dec = AffordanceDecoder(AffordanceDecoderConfig(point_dim=8, dim=16, heads=2))
+    dec.set_prior(0.2)
+    assert torch.isclose(dec.logit_bias.sigmoid(), torch.tensor(0.2))
+    feats, xyz, prompt = torch.randn(1, 50, 8), torch.rand(1, 50, 3), torch.randn(1, 1, 16)
+    with torch.no_grad():
+        biased = dec(feats, xyz, prompt)
+        dec.logit_bias.zero_()
+        plain_logits = dec(feats, xyz, prompt)
+    # the bias is added to every point's logit
+    assert torch.allclose(biased - plain_logits, torch.full_like(biased, -1.3862944), atol=1e-5)
+    with pytest.raises(ValueError, match="share"):
+        dec.set_prior(1.0)
+    plain = AffordanceDecoder(
+        AffordanceDecoderConfig(point_dim=8, dim=16, heads=2, logit_bias=False)
+    )
+    assert "logit_bias" not in plain.state_dict()
+    with pytest.raises(ValueError, match="no logit bias"):
+        plain.set_prior(0.3)

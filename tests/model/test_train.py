@@ -283,3 +283,71 @@ def test_cli_trains_an_ablation_and_evaluates_it(data, tmp_path) -> None:
     )
     doc = _json.loads(report.read_text())
     assert len(doc["records"]) == 3
+
+
+def test_iras_logs_the_affordance_head_and_question_sensitivity(runs) -> None:
+    rows = [json.loads(x) for x in (runs["iras"].parent / "metrics.jsonl").read_text().splitlines()]
+    assert all("affordance" in r for r in rows if "loss" in r)
+    val = [r for r in rows if "val_miou_i" in r]
+    assert val and all(0.0 <= r["val_overlap"] <= 1.0 for r in val)
+    assert all(0.0 <= r["val_overlap_gt"] < 1.0 for r in val)
+    assert all("val_swapped_miou_i" in r for r in val)
+
+
+def test_rops_starts_its_logits_at_the_region_prior(data, tmp_path) -> None:
+    from model.train import _build, _set_prior, region_share
+
+    cfg = TrainConfig(out=str(tmp_path / "r"), stage="rops", data=str(data), **_tiny())
+    runtime = _build(cfg, torch.device("cpu"))
+    from affsim.dataset.reader import RopsDataset
+
+    share = region_share(RopsDataset(data, "train", views=("full",)))
+    assert 0.0 < share < 0.5
+    _set_prior(runtime, share)
+    assert torch.isclose(runtime.model.segmenter.decoder.logit_bias.sigmoid(), torch.tensor(share))
+
+
+def _tiny() -> dict:
+    return dict(TINY_TRAIN, steps=2, backbone_overrides=TINY_BACKBONE)
+
+
+def test_frozen_backbone_and_learning_rate_groups(runs, data, tmp_path) -> None:
+    base = {**_tiny(), "init_from": str(runs["rops"]), "data": str(data)}
+    cfg = TrainConfig(
+        out=str(tmp_path / "f"),
+        freeze_backbone=True,
+        llm_lr_scale=3.0,
+        backbone_lr_scale=0.5,
+        **base,
+    )
+    result = run_train(cfg, progress=False)
+    rops = load_file(str(runs["rops"] / "model.safetensors"))
+    after = load_file(str(result.checkpoint / "model.safetensors"))
+    backbone = [k for k in rops if k.startswith("segmenter.backbone.")]
+    # weights and BatchNorm statistics of the frozen backbone are the ROPS ones
+    assert backbone and all(torch.equal(rops[k], after[k]) for k in backbone)
+    assert any(not torch.equal(rops[k], after[k]) for k in rops if ".decoder." in k)
+
+    from model.train import _build, _param_groups
+
+    groups = {
+        g["name"]: g["lr"]
+        for g in _param_groups(
+            _build(replace(cfg, freeze_backbone=False), torch.device("cpu")), cfg
+        )
+    }
+    assert groups == {"llm": 3 * cfg.lr, "backbone": 0.5 * cfg.lr, "rest": cfg.lr}
+
+
+def test_configs_from_older_checkpoints_keep_their_architecture() -> None:
+    from model.adllm import AdllmConfig
+
+    old = AdllmConfig().to_dict()
+    for key in ("system_prompt", "affordance_head"):
+        old.pop(key)
+    for key in ("logit_bias", "dense_head", "direct"):
+        old["segmenter"].pop(key)
+    cfg = AdllmConfig.from_dict(old)
+    assert cfg.system_prompt is None and not cfg.affordance_head
+    assert not (cfg.segmenter.logit_bias or cfg.segmenter.dense_head or cfg.segmenter.direct)
+    assert AdllmConfig.from_dict(AdllmConfig().to_dict()) == AdllmConfig()
