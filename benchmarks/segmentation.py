@@ -42,10 +42,8 @@ shapes.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import math
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -53,14 +51,15 @@ import numpy as np
 
 from affsim import instructions, vocab
 from affsim.dataset.build import BuildConfig, build
-from affsim.dataset.reader import MIN_REGION_POINTS, IrasDataset, load_manifest
+from affsim.dataset.reader import MIN_REGION_POINTS, IrasDataset
 from affsim.io import write_json, write_text
+from benchmarks import references as shared
+from benchmarks.references import references, trained_categories
 from benchmarks.results import update_section
 
 ROOT = Path(__file__).resolve().parents[1]
 CHECKPOINTS = ROOT / "model" / "checkpoints"
 REAL_DIR = ROOT.parent / "shared" / "data" / "real" / "affordancenet"
-TRAIN_SEED = 0  # the training datasets' seed (the prior's fallback data uses it too)
 SETTINGS = (
     ("closed", "full"),
     ("closed", "partial"),
@@ -69,15 +68,6 @@ SETTINGS = (
 )
 COLUMNS = ("mIoU^c", "Acc^c", "mAcc^c", "mIoU^i", "mAcc^i", "mPrec^i", "mRec^i", "mAP50^i")
 EVAL_SEED = 1  # the evaluation dataset's seed (training datasets use 0)
-
-
-def trained_categories(checkpoints: str | Path = CHECKPOINTS) -> tuple[str, ...]:
-    """The categories the default 3D-ADLLM was trained on (all 23 if it says none)."""
-    from affsim import vocab
-
-    cfg = Path(checkpoints) / "adllm" / "config.json"
-    cats = json.loads(cfg.read_text())["train_config"].get("categories") if cfg.exists() else None
-    return tuple(cats) if cats else vocab.CATEGORIES
 
 
 @dataclass(frozen=True)
@@ -133,95 +123,22 @@ def ensure_eval_data(cfg: SuiteConfig) -> Path:
     return out
 
 
-def _has_categories(data: Path, categories: tuple[str, ...]) -> bool:
-    try:
-        shards = load_manifest(data)["shards"]
-    except (FileNotFoundError, ValueError):
-        return False
-    have = {sh["category"] for sh in shards if sh["split"] == "train"}
-    return set(categories) <= have
-
-
-def recorded_training_data(checkpoints: str | Path = CHECKPOINTS) -> Path | None:
-    """The dataset the default 3D-ADLLM's checkpoint says it was trained on, if it is here."""
-    cfg = Path(checkpoints) / "adllm" / "config.json"
-    if not cfg.exists():
-        return None
-    data = json.loads(cfg.read_text())["train_config"].get("data")
-    if not data:
-        return None
-    for path in (Path(data), ROOT / data):
-        if (path / "manifest.json").exists():
-            return path
-    return None
-
-
-def default_prior_data(
-    categories: tuple[str, ...],
-    *,
-    checkpoints: str | Path = CHECKPOINTS,
-    shapes_per_category: int = 8,
-    root: str | Path = "reports/data",
-) -> Path:
-    """The category prior's training dataset when none is given.
-
-    The default 3D-ADLLM's own training dataset if it is here and has training
-    shapes of every category in ``categories``; otherwise a small dataset of
-    those categories built with the training seed (every shape in its train
-    split) under ``root`` (once; the build resumes if interrupted).
-    """
-    cats = tuple(sorted({vocab.canonical_category(c) for c in categories}))
-    recorded = recorded_training_data(checkpoints)
-    if recorded is not None and _has_categories(recorded, cats):
-        return recorded
-    tag = hashlib.blake2b(",".join(cats).encode(), digest_size=3).hexdigest()
-    out = Path(root) / f"prior-seed{TRAIN_SEED}-{shapes_per_category}x{len(cats)}-{tag}"
-    if not (out / "manifest.json").exists():
-        build(
-            BuildConfig(
-                out=str(out),
-                shapes_per_category=shapes_per_category,
-                seed=TRAIN_SEED,
-                categories=cats,
-                split_fractions=(1.0, 0.0, 0.0),
-                workers=min(2, os.cpu_count() or 1),  # make demo's budget; shards are independent
-            ),
-            progress=False,
-        )
-    return out
-
-
 def prior_categories(cfg: SuiteConfig) -> tuple[str, ...]:
     """Every category the prior may be asked about: the evaluated ones and the real shapes'."""
-    cats = set(cfg.categories or trained_categories(cfg.checkpoints))
-    real = cfg.real_dir
-    if real is not None and real.is_dir():
-        from benchmarks.real_shapes import load_shapes
-
-        cats |= {s.category for s in load_shapes(real)}
-    return tuple(sorted(cats))
+    return shared.prior_categories(
+        cfg.categories, checkpoints=cfg.checkpoints, real_dir=cfg.real_dir
+    )
 
 
 def resolve_prior_data(cfg: SuiteConfig) -> Path:
     """``cfg.prior_data`` if given, else :func:`default_prior_data` for every needed category."""
-    if cfg.prior_data:
-        load_manifest(cfg.prior_data)  # a clear error if it is not a built dataset
-        return Path(cfg.prior_data)
-    return default_prior_data(
-        prior_categories(cfg),
+    return shared.resolve_prior_data(
+        cfg.prior_data,
+        cfg.categories,
         checkpoints=cfg.checkpoints,
+        real_dir=cfg.real_dir,
         shapes_per_category=cfg.prior_shapes_per_category,
     )
-
-
-def references(prior_data: str | Path, *, up_axis: str = "z") -> dict[str, object]:
-    """The informed references: Whole object and the Category prior on ``prior_data``."""
-    from model.priors import CategoryPrior, WholeObject
-
-    return {
-        "Whole object": WholeObject(),
-        "Category prior": CategoryPrior(prior_data, up_axis=up_axis),
-    }
 
 
 def models(checkpoints: str | Path, *, up_axis: str = "z") -> dict[str, object]:

@@ -1,16 +1,27 @@
 """Task suite: how each model's segmentation turns into successful touches and grasps.
 
-Run: ``python -m benchmarks.tasks [--episodes 60] [--instruction-split paraphrase]``.
+Run: ``python -m benchmarks.tasks [--episodes 60] [--instruction-split paraphrase]
+[--prior-data DIR] [--no-results]``.
 
-Policies: Random, Oracle (ground-truth region -> planner), and the planner
-driven by each trained model's scores (OpenAD-guided, 3D-ADLLM-guided).  Every
+Policies: Random, Oracle (ground-truth region -> planner), two informed
+references driven through the same planner -- Whole object (every point) and
+Category prior (:mod:`model.priors`: the asked affordance's labels on the
+nearest training cloud of the same category) -- and the planner driven by
+each trained model's scores (OpenAD-guided, 3D-ADLLM-guided).  The references
+are *told* each episode's true category and asked affordance (the reset
+``info``; :class:`envs.predictor.InformedPredictor`) and never read the
+question, so a model that reads the question must beat them.  The prior's
+training shapes are the ``train`` split of ``--prior-data``; by default, as in
+the segmentation suite, the default 3D-ADLLM's recorded training dataset if it
+is here and has every evaluated category, else a small seed-0 build under
+``reports/data/`` (:func:`benchmarks.references.default_prior_data`).  Every
 policy plays exactly the same episodes (episode ``i`` is ``reset(seed=i)``) on
 held-out objects (the test object split) with held-out questions (by default
 the held-out paraphrases, none of which is in training), on ``affsim/Touch-v0``
 and ``affsim/Grasp-v0``.  The planner is the same for every policy, so
 differences come from the segmentation alone.  Reported: success with a 95%
 Wilson interval, per category and overall, and each policy's success as a
-fraction of the oracle's.
+fraction of the oracle's (references and models alike).
 """
 
 from __future__ import annotations
@@ -20,28 +31,33 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from affsim.io import write_json, write_text
+from benchmarks import references as shared
+from benchmarks.references import CHECKPOINTS, trained_categories
 from benchmarks.results import update_section
 
-ROOT = Path(__file__).resolve().parents[1]
-CHECKPOINTS = ROOT / "model" / "checkpoints"
 ENV_IDS = ("affsim/Touch-v0", "affsim/Grasp-v0")
 MODEL_POLICIES = {"OpenAD-guided": "openad", "3D-ADLLM-guided": "adllm"}
+# The informed references (told the true category and affordance), by their module:factory.
+REFERENCE_POLICIES = {
+    "Whole object": "benchmarks.references:whole_object",
+    "Category prior": "benchmarks.references:category_prior",
+}
 
 
-def _predictor(folder: str):
+def _predictor(folder: str, checkpoints: str):
     from model.predictor import AffordancePredictor
 
-    return AffordancePredictor.from_checkpoint(CHECKPOINTS / folder)
+    return AffordancePredictor.from_checkpoint(Path(checkpoints) / folder)
 
 
-def adllm():
+def adllm(checkpoints: str = str(CHECKPOINTS)):
     """The trained default 3D-ADLLM (a ``module:factory`` for envs.evaluate)."""
-    return _predictor("adllm")
+    return _predictor("adllm", checkpoints)
 
 
-def openad():
+def openad(checkpoints: str = str(CHECKPOINTS)):
     """The trained default OpenAD-style baseline."""
-    return _predictor("openad")
+    return _predictor("openad", checkpoints)
 
 
 @dataclass(frozen=True)
@@ -51,30 +67,74 @@ class TasksConfig:
     seed: int = 0
     out: str = "reports/tasks"
     env_kwargs: tuple[tuple[str, object], ...] = ()  # further env kwargs (e.g. n_cameras)
-    results: bool = True
+    results: bool = True  # write the RESULTS.md section
+    prior_data: str = ""  # the category prior's training dataset; "" = default_prior_data
+    categories: tuple[str, ...] = ()  # () = the categories the default 3D-ADLLM was trained on
+    checkpoints: str = str(CHECKPOINTS)  # the folder holding the trained defaults
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.episodes, int) or self.episodes < 1:
+            raise ValueError(f"episodes must be a positive integer, got {self.episodes!r}")
+
+
+def env_categories(cfg: TasksConfig) -> dict[str, list[str]]:
+    """Each env's evaluated categories: the task's own among those asked for (or trained on)."""
+    from envs.config import GRASP_PAIRS, TOUCH_PAIRS
+
+    wanted = set(cfg.categories or trained_categories(cfg.checkpoints))
+    pairs = {"affsim/Touch-v0": TOUCH_PAIRS, "affsim/Grasp-v0": GRASP_PAIRS}
+    return {env_id: sorted(set(pairs[env_id]) & wanted) for env_id in ENV_IDS}
+
+
+def resolve_prior_data(cfg: TasksConfig) -> Path:
+    """``cfg.prior_data`` if given, else the segmentation suite's default prior dataset.
+
+    The default asks for the evaluated categories and, like the segmentation
+    suite, the real shapes' (when they are here), so both suites' Category
+    prior rows carry labels from the same dataset (and it is built once).
+    """
+    return shared.resolve_prior_data(
+        cfg.prior_data,
+        cfg.categories,
+        checkpoints=cfg.checkpoints,
+        real_dir=shared.default_real_dir(),
+    )
+
+
+def policies(cfg: TasksConfig, prior_data: Path) -> dict[str, tuple[str, str | None, dict]]:
+    """Row name -> (eval-policy policy, predictor ``module:factory``, factory kwargs)."""
+    rows: dict[str, tuple[str, str | None, dict]] = {
+        "Random": ("random", None, {}),
+        "Oracle": ("oracle", None, {}),
+        "Whole object": ("predictor", REFERENCE_POLICIES["Whole object"], {}),
+        "Category prior": (
+            "predictor",
+            REFERENCE_POLICIES["Category prior"],
+            {"data": str(prior_data)},
+        ),
+    }
+    for name, folder in MODEL_POLICIES.items():
+        if (Path(cfg.checkpoints) / folder / "config.json").exists():
+            rows[name] = (
+                "predictor",
+                f"benchmarks.tasks:{folder}",
+                {"checkpoints": str(cfg.checkpoints)},
+            )
+    return rows
 
 
 def run(cfg: TasksConfig) -> dict:
     from envs.evaluate import EvalConfig
     from envs.evaluate import run as evaluate
 
-    policies: dict[str, tuple[str, str | None]] = {
-        "Random": ("random", None),
-        "Oracle": ("oracle", None),
-    }
-    for name, folder in MODEL_POLICIES.items():
-        if (CHECKPOINTS / folder / "config.json").exists():
-            policies[name] = ("predictor", f"benchmarks.tasks:{folder}")
-    from benchmarks.segmentation import trained_categories
-    from envs.config import GRASP_PAIRS, TOUCH_PAIRS
-
-    trained = set(trained_categories())
-    pairs = {"affsim/Touch-v0": TOUCH_PAIRS, "affsim/Grasp-v0": GRASP_PAIRS}
+    prior_data = resolve_prior_data(cfg)
+    rows = policies(cfg, prior_data)
+    categories = env_categories(cfg)
     out = Path(cfg.out)
     result: dict[str, dict] = {}
     for env_id in ENV_IDS:
         result[env_id] = {}
-        for name, (policy, predictor) in policies.items():
+        for name, (policy, predictor, kwargs) in rows.items():
             r = evaluate(
                 EvalConfig(
                     env=env_id,
@@ -83,10 +143,10 @@ def run(cfg: TasksConfig) -> dict:
                     split="test",
                     seed=cfg.seed,
                     predictor=predictor,
+                    predictor_kwargs=kwargs,
                     env_kwargs={
                         "instruction_split": cfg.instruction_split,
-                        # the categories the default models were trained on
-                        "categories": sorted(set(pairs[env_id]) & trained),
+                        "categories": categories[env_id],
                         **dict(cfg.env_kwargs),
                     },
                     out=str(out / f"{env_id.split('/')[-1]}_{name}.json"),
@@ -96,6 +156,7 @@ def run(cfg: TasksConfig) -> dict:
                 k: r.summary[k]
                 for k in ("success_rate", "ci95", "successes", "episodes", "per_category")
             }
+            result[env_id][name]["informed"] = r.summary["informed"]
         oracle = result[env_id]["Oracle"]["success_rate"]
         for row in result[env_id].values():
             row["ratio_to_oracle"] = row["success_rate"] / oracle if oracle else None
@@ -103,6 +164,7 @@ def run(cfg: TasksConfig) -> dict:
         "episodes": cfg.episodes,
         "instruction_split": cfg.instruction_split,
         "split": "test",
+        "prior_data": str(prior_data),
         "envs": result,
     }
     write_json(out / "tasks.json", doc)
@@ -124,6 +186,22 @@ def to_markdown(doc: dict) -> str:
         f"{doc['episodes']} episodes per policy (the same episodes for every policy).",
         "",
     ]
+    # in row order, once each
+    informed = list(
+        dict.fromkeys(
+            n for rows in doc["envs"].values() for n, r in rows.items() if r.get("informed")
+        )
+    )
+    if informed:
+        lines += [
+            f"{' and '.join(informed)} "
+            + ("is an informed reference" if len(informed) == 1 else "are informed references")
+            + ": told each episode's true category and asked affordance, not its question, "
+            "and driven through the same planner.  Category prior: the asked affordance's "
+            "labels on the nearest training cloud of the same category"
+            + (f" (training shapes from `{doc['prior_data']}`)." if doc.get("prior_data") else "."),
+            "",
+        ]
     for env_id, rows in doc["envs"].items():
         lines += [
             f"**{env_id}**",
@@ -155,9 +233,28 @@ def main(argv=None) -> None:
     p.add_argument("--instruction-split", default=TasksConfig.instruction_split)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default=TasksConfig.out)
-    p.add_argument("--no-results", action="store_true")
+    p.add_argument(
+        "--prior-data",
+        default=TasksConfig.prior_data,
+        help="the category prior's training dataset (its train split); default: the default "
+        "3D-ADLLM's training data if it has every category, else a small seed-0 build",
+    )
+    p.add_argument(
+        "--categories", default="", help="comma list (default: the 3D-ADLLM's training categories)"
+    )
+    p.add_argument("--no-results", action="store_true", help="do not write benchmarks/RESULTS.md")
     a = p.parse_args(argv)
-    doc = run(TasksConfig(a.episodes, a.instruction_split, a.seed, a.out, results=not a.no_results))
+    doc = run(
+        TasksConfig(
+            a.episodes,
+            a.instruction_split,
+            a.seed,
+            a.out,
+            results=not a.no_results,
+            prior_data=a.prior_data,
+            categories=tuple(c for c in a.categories.split(",") if c),
+        )
+    )
     print(to_markdown(doc))
 
 

@@ -25,7 +25,15 @@ def add_eval_policy(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--categories", default="", help="comma list (default: all the task has)")
     p.add_argument("--instruction-split", default=None, help="train, closed, paraphrase or open")
     p.add_argument("--env-kwargs", default="{}", help="JSON object of further env kwargs")
-    p.add_argument("--predictor", default=None, help="MODULE:FACTORY returning a Predictor")
+    p.add_argument(
+        "--predictor",
+        default=None,
+        help="MODULE:FACTORY returning a Predictor, or an informed reference told the true "
+        "category and affordance (benchmarks.references:whole_object, :category_prior)",
+    )
+    p.add_argument(
+        "--predictor-kwargs", default="{}", help="JSON object of the factory's keyword arguments"
+    )
     p.add_argument("-o", "--out", default=None, help="JSON path (default: reports/eval/...)")
     p.set_defaults(handler=_eval_policy)
 

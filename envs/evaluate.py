@@ -2,6 +2,13 @@
 
 ``affsim eval-policy --env affsim/Grasp-v0 --policy oracle --episodes 100 --split test``
 
+``--policy predictor --predictor MODULE:FACTORY [--predictor-kwargs JSON]``
+drives the planner with ``FACTORY(**kwargs)``: a Predictor, or an informed
+reference (:class:`envs.predictor.InformedPredictor`, e.g.
+``benchmarks.references:whole_object`` or ``:category_prior``) that is told
+each episode's true category and affordance; the summary's ``informed`` says
+which.
+
 Episode ``i`` is ``env.reset(seed=cfg.seed + i)``, so the episodes (objects,
 questions, poses, views) are the same for every policy and every number of
 workers; ``workers > 1`` runs them in an ``AsyncVectorEnv``.  The summary and
@@ -27,7 +34,7 @@ from affsim.io import write_json
 from affsim.sim.scoring import wilson_interval
 from envs.commands import POLICIES
 from envs.policies import PredictorPolicy, make_policy
-from envs.predictor import Predictor
+from envs.predictor import InformedPredictor, Predictor, is_informed
 
 
 @dataclass(frozen=True)
@@ -43,6 +50,7 @@ class EvalConfig:
     out: str | None = None  # JSON path; None: reports/eval/{env}_{policy}_{split}.json
     env_kwargs: dict[str, Any] = field(default_factory=dict)  # further env kwargs (JSON values)
     predictor: str | None = None  # "module:factory" returning a Predictor (policy "predictor")
+    predictor_kwargs: dict[str, Any] = field(default_factory=dict)  # the factory's kwargs (JSON)
 
     def __post_init__(self) -> None:
         if self.policy not in POLICIES:
@@ -55,7 +63,12 @@ class EvalConfig:
             raise ValueError(f"seed must be non-negative, got {self.seed}")
         if (self.policy == "predictor") != (self.predictor is not None):
             raise ValueError("give --predictor MODULE:FACTORY exactly when --policy predictor")
+        if self.predictor_kwargs and self.predictor is None:
+            raise ValueError(
+                f"predictor_kwargs {self.predictor_kwargs!r} given without --predictor"
+            )
         json.dumps(self.env_kwargs)  # kwargs must be JSON-serialisable: fail early if not
+        json.dumps(self.predictor_kwargs)
 
     @property
     def out_path(self) -> Path:
@@ -83,14 +96,19 @@ def _rate(records: list[dict[str, Any]]) -> dict[str, Any]:
     return {"episodes": n, "successes": k, "success_rate": k / n if n else 0.0, "ci95": [lo, hi]}
 
 
-def load_predictor(spec: str) -> Predictor:
-    """Call ``module:factory`` and return the Predictor it makes."""
+def load_predictor(
+    spec: str, kwargs: dict[str, Any] | None = None
+) -> Predictor | InformedPredictor:
+    """Call ``module:factory(**kwargs)`` and return the (possibly informed) predictor it makes."""
     module, _, attr = spec.partition(":")
     if not module or not attr:
         raise ValueError(f"--predictor must be MODULE:FACTORY, got {spec!r}")
-    obj = getattr(importlib.import_module(module), attr)()
-    if not isinstance(obj, Predictor):
-        raise ValueError(f"{spec}() returned {type(obj).__name__}, which is not a Predictor")
+    obj = getattr(importlib.import_module(module), attr)(**(kwargs or {}))
+    if not isinstance(obj, Predictor) and not is_informed(obj):
+        raise ValueError(
+            f"{spec}() returned {type(obj).__name__}, which is neither a Predictor nor an "
+            "InformedPredictor"
+        )
     return obj
 
 
@@ -155,7 +173,7 @@ def run(cfg: EvalConfig) -> EvalResult:
     """Run the evaluation, write the JSON, return the result."""
     kwargs = cfg.make_kwargs()
     probe = gym.make(cfg.env, **kwargs)  # builds no scene until reset
-    predictor = load_predictor(cfg.predictor) if cfg.predictor else None
+    predictor = load_predictor(cfg.predictor, cfg.predictor_kwargs) if cfg.predictor else None
     policy = make_policy(cfg.policy, probe, seed=cfg.seed, predictor=predictor)
     records: list[dict[str, Any]] = []
     t0 = time.perf_counter()
@@ -196,6 +214,8 @@ def run(cfg: EvalConfig) -> EvalResult:
             venv.close()
     seconds = time.perf_counter() - t0
     summary = _summarise(cfg, records, seconds)
+    # Told the true category and affordance (an informed reference), not a question reader.
+    summary["informed"] = bool(getattr(policy, "informed", False))
     out = write_json(cfg.out_path, {**summary, "records": records})
     return EvalResult(summary, records, Path(out))
 
@@ -211,6 +231,7 @@ def _summarise(cfg: EvalConfig, records: list[dict[str, Any]], seconds: float) -
         "env": cfg.env,
         "policy": cfg.policy,
         "predictor": cfg.predictor,
+        "predictor_kwargs": cfg.predictor_kwargs,
         "split": cfg.split,
         "seed": cfg.seed,
         "workers": cfg.workers,
@@ -231,6 +252,11 @@ def format_summary(result: EvalResult) -> str:
     lo, hi = s["ci95"]
     lines = [
         f"{s['env']}  policy={s['policy']}  split={s['split']}  episodes={s['episodes']}",
+        *(
+            ["informed reference: told each episode's true category and affordance"]
+            if s.get("informed")
+            else []
+        ),
         f"success {s['success_rate']:.3f}  (95% Wilson CI {lo:.3f}-{hi:.3f}; {s['successes']}/{s['episodes']})",
         "per category:",
     ]
@@ -260,6 +286,12 @@ def config_from_args(args: argparse.Namespace) -> EvalConfig:
         kwargs["categories"] = [c for c in args.categories.split(",") if c]
     if args.instruction_split:
         kwargs["instruction_split"] = args.instruction_split
+    try:
+        predictor_kwargs = json.loads(args.predictor_kwargs)
+    except json.JSONDecodeError as err:
+        raise ValueError(f"--predictor-kwargs is not valid JSON: {err}") from None
+    if not isinstance(predictor_kwargs, dict):
+        raise ValueError(f"--predictor-kwargs must be a JSON object, got {args.predictor_kwargs!r}")
     return EvalConfig(
         env=args.env,
         policy=args.policy,
@@ -270,6 +302,7 @@ def config_from_args(args: argparse.Namespace) -> EvalConfig:
         out=args.out,
         env_kwargs=kwargs,
         predictor=args.predictor,
+        predictor_kwargs=predictor_kwargs,
     )
 
 

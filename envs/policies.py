@@ -11,7 +11,9 @@ scores -> the region planner of :mod:`affsim.sim.planner` -> the env's action
 encoding, so their success rates differ only by the segmentation.  Besides
 the observation the planner reads the sensor extrinsics
 (``info["camera_positions"]``, to orient normals), never ground truth; only
-the oracle reads ``info["gt_mask"]``.
+the oracle reads ``info["gt_mask"]``, and only an informed reference
+(:class:`envs.predictor.InformedPredictor`) driven by :class:`PredictorPolicy`
+reads ``info["category"]`` and ``info["affordance"]``.
 
 Each policy owns a ``np.random.Generator`` (``seed``) for the planner's
 sampling, so a run is reproducible.
@@ -36,7 +38,7 @@ from envs.actions import (
     unit,
 )
 from envs.commands import POLICIES
-from envs.predictor import Predictor, check_scores
+from envs.predictor import InformedPredictor, Predictor, check_scores, is_informed
 
 
 @dataclass(frozen=True)
@@ -163,34 +165,83 @@ class OraclePolicy(_PlannerPolicy):
 class PredictorPolicy(_PlannerPolicy):
     """Plans on a model's scores: ``predictor.predict(points, instruction)``.
 
+    An :class:`envs.predictor.InformedPredictor` (one with
+    ``predict_item(points, category, affordance)``, e.g. the references of
+    ``model.priors``) is instead told the episode's true category and asked
+    affordance from the reset info (``info["category"]``,
+    ``info["affordance"]``) and never sees the instruction; ``informed`` says
+    which way this policy asks.
+
     Args:
         env: the affsim env the actions are for.
-        predictor: any object with the :class:`envs.predictor.Predictor` methods.
+        predictor: any object with the :class:`envs.predictor.Predictor`
+            methods, or an :class:`envs.predictor.InformedPredictor`.
         seed: seeds the planner.
     """
 
-    def __init__(self, env: gym.Env, predictor: Predictor, seed: int | None = None, **kw) -> None:
-        if not isinstance(predictor, Predictor):
+    def __init__(
+        self,
+        env: gym.Env,
+        predictor: Predictor | InformedPredictor,
+        seed: int | None = None,
+        **kw,
+    ) -> None:
+        self.informed = is_informed(predictor)
+        if not self.informed and not isinstance(predictor, Predictor):
             raise TypeError(
-                f"{type(predictor).__name__} is not a Predictor: it needs predict(points, instruction) and predict_batch(points, instructions)"
+                f"{type(predictor).__name__} is not a Predictor: it needs predict(points, instruction) "
+                "and predict_batch(points, instructions), or (an informed reference) "
+                "predict_item(points, category, affordance)"
             )
         super().__init__(env, seed, **kw)
         self.predictor = predictor
         self.last_batch: list[PlanInfo] = []
 
+    @staticmethod
+    def _truth(info: dict[str, Any]) -> tuple[str, str]:
+        missing = [k for k in ("category", "affordance") if k not in info]
+        if missing:
+            raise KeyError(
+                f"an informed predictor needs the reset info's {' and '.join(map(repr, missing))}"
+            )
+        return str(info["category"]), str(info["affordance"])
+
     def scores(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:
         points = np.asarray(obs["points"], dtype=np.float32)
-        return check_scores(self.predictor.predict(points, str(obs["instruction"])), len(points))
+        if self.informed:
+            raw = self.predictor.predict_item(points, *self._truth(info))
+        else:
+            raw = self.predictor.predict(points, str(obs["instruction"]))
+        return check_scores(raw, len(points))
+
+    def _score_batch(self, points: np.ndarray, obs: list[dict], infos: list[dict]) -> np.ndarray:
+        if not self.informed:
+            return np.asarray(
+                self.predictor.predict_batch(points, [str(o["instruction"]) for o in obs])
+            )
+        truth = [self._truth(i) for i in infos]
+        cats, affs = [c for c, _ in truth], [a for _, a in truth]
+        batch = getattr(self.predictor, "predict_items", None)
+        if callable(batch):
+            return np.asarray(batch(points, cats, affs))
+        return np.stack(
+            [
+                np.asarray(self.predictor.predict_item(p, c, a))
+                for p, c, a in zip(points, cats, affs, strict=True)
+            ]
+        )
 
     def act_batch(self, obs: list[dict[str, Any]], infos: list[dict[str, Any]]) -> np.ndarray:
-        """(B, D) actions for B observations, scoring them in one ``predict_batch`` call."""
+        """(B, D) actions for B observations, scored in one batch call.
+
+        ``predict_batch`` for a Predictor; ``predict_items`` (else
+        ``predict_item`` per cloud) for an informed one.
+        """
         points = np.stack([np.asarray(o["points"], dtype=np.float32) for o in obs])
-        scores = np.asarray(
-            self.predictor.predict_batch(points, [str(o["instruction"]) for o in obs])
-        )
+        scores = self._score_batch(points, obs, infos)
         if scores.shape != points.shape[:2]:
             raise ValueError(
-                f"predict_batch returned shape {scores.shape}, expected {points.shape[:2]}"
+                f"the predictor's batch scores have shape {scores.shape}, expected {points.shape[:2]}"
             )
         actions, self.last_batch = [], []
         for o, i, s in zip(obs, infos, scores, strict=True):
@@ -200,9 +251,17 @@ class PredictorPolicy(_PlannerPolicy):
 
 
 def make_policy(
-    name: str, env: gym.Env, seed: int | None = None, predictor: Predictor | None = None
+    name: str,
+    env: gym.Env,
+    seed: int | None = None,
+    predictor: Predictor | InformedPredictor | None = None,
 ):
-    """A policy by name: "random", "oracle" or "predictor" (which needs ``predictor``)."""
+    """A policy by name: "random", "oracle" or "predictor" (which needs ``predictor``).
+
+    ``predictor`` is a Predictor, or an informed reference
+    (:class:`envs.predictor.InformedPredictor`) told each episode's true
+    category and affordance.
+    """
     if name == "random":
         return RandomPolicy(env, seed)
     if name == "oracle":

@@ -10,7 +10,7 @@ import pytest
 from affsim import instructions, vocab
 from affsim.dataset.build import BuildConfig, build
 from affsim.dataset.reader import IrasDataset
-from benchmarks import real_shapes, segmentation, tasks
+from benchmarks import real_shapes, references, segmentation, tasks
 from model.priors import CategoryPrior, WholeObject
 from model.reference import RandomPredictor
 
@@ -131,21 +131,53 @@ def test_prior_data_default_is_the_recorded_training_data(eval_data, tmp_path) -
     (ckpt / "adllm" / "config.json").write_text(
         json.dumps({"train_config": {"data": str(eval_data)}})
     )
-    assert segmentation.recorded_training_data(ckpt) == eval_data
-    assert segmentation.default_prior_data(("Mug",), checkpoints=ckpt) == eval_data
+    assert references.recorded_training_data(ckpt) == eval_data
+    assert references.default_prior_data(("Mug",), checkpoints=ckpt) == eval_data
     # a category it lacks: a small seed-0 build with every shape in its train split
-    built = segmentation.default_prior_data(
+    built = references.default_prior_data(
         ("Mug", "Chair"), checkpoints=ckpt, shapes_per_category=1, root=tmp_path / "data"
     )
     assert built.parent == tmp_path / "data" and built.name.startswith("prior-seed0-1x2-")
     m = json.loads((built / "manifest.json").read_text())
     assert m["seed"] == 0 and m["shapes_per_split"] == {"train": 2, "val": 0, "test": 0}
     assert CategoryPrior(built).categories == ("Chair", "Mug")
-    again = segmentation.default_prior_data(
+    again = references.default_prior_data(
         ("Chair", "Mug"), checkpoints=ckpt, shapes_per_category=1, root=tmp_path / "data"
     )
     assert again == built
-    assert segmentation.recorded_training_data(tmp_path / "none") is None
+    assert references.recorded_training_data(tmp_path / "none") is None
+
+
+def test_task_suite_reports_the_informed_references(eval_data, tmp_path) -> None:
+    cfg = tasks.TasksConfig(
+        episodes=2,
+        out=str(tmp_path / "tasks"),
+        env_kwargs=(("n_points", 512), ("n_cameras", 1)),
+        results=False,
+        prior_data=str(eval_data),
+        categories=("Mug", "Knife"),
+        checkpoints=str(tmp_path / "no-checkpoints"),  # no model rows: references only
+    )
+    doc = tasks.run(cfg)
+    assert doc["prior_data"] == str(eval_data)
+    for env_id in tasks.ENV_IDS:
+        rows = doc["envs"][env_id]
+        assert list(rows) == ["Random", "Oracle", "Whole object", "Category prior"]
+        assert [r["informed"] for r in rows.values()] == [False, False, True, True]
+        oracle = rows["Oracle"]["success_rate"]
+        for r in rows.values():
+            assert r["episodes"] == 2 and set(r["per_category"]) <= {"Mug", "Knife"}
+            want = r["success_rate"] / oracle if oracle else None
+            assert r["ratio_to_oracle"] == (pytest.approx(want) if oracle else None)
+        prior = json.loads(
+            (tmp_path / "tasks" / f"{env_id.split('/')[-1]}_Category prior.json").read_text()
+        )
+        assert prior["predictor"] == "benchmarks.references:category_prior"
+        assert prior["predictor_kwargs"] == {"data": str(eval_data)}
+    md = tasks.to_markdown(doc)
+    assert "| Whole object |" in md and "| Category prior |" in md
+    assert "Whole object and Category prior are informed references" in md
+    assert "told each episode's true category and asked affordance" in md
 
 
 def _write_real(folder, name, category, points, regions):

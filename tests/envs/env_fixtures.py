@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gymnasium as gym
+import numpy as np
 
 import envs  # noqa: F401  (registers the ids)
 
@@ -13,3 +14,25 @@ SMALL = {"categories": ["Mug", "Knife"], "n_points": 512, "n_cameras": 1}
 
 def make(env_id: str, **kwargs) -> gym.Env:
     return gym.make(env_id, **{**SMALL, **kwargs})
+
+
+class TopOfCategory:
+    """A tiny informed predictor: told the category and affordance, it scores the top half.
+
+    It has no ``predict``: only the informed interface, so a policy must pass
+    it ``info["category"]`` and ``info["affordance"]``.  ``asked`` records them.
+    """
+
+    def __init__(self, fraction: float = 0.5) -> None:
+        self.fraction = fraction
+        self.asked: list[tuple[str, str]] = []
+
+    def predict_item(self, points, category: str, affordance: str):
+        self.asked.append((category, affordance))
+        z = np.asarray(points)[:, 2]
+        return (z >= np.quantile(z, 1.0 - self.fraction)).astype(np.float32)
+
+
+def top_of_category(fraction: float = 0.5) -> TopOfCategory:
+    """``env_fixtures:top_of_category`` for eval-policy's ``--predictor``."""
+    return TopOfCategory(fraction)

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from envs.commands import add_eval_policy
-from envs.evaluate import EvalConfig, config_from_args, run
+from envs.evaluate import EvalConfig, config_from_args, load_predictor, run
 
 SMALL = {"categories": ["Mug", "Knife"], "n_points": 512, "n_cameras": 1}
 
@@ -73,3 +73,52 @@ def test_the_affsim_cli_finds_the_command() -> None:
 
     eps = {ep.name: ep.value for ep in entry_points(group="affsim.commands")}
     assert eps.get("eval-policy") == "envs.commands:add_eval_policy"
+
+
+def test_an_informed_predictor_factory_with_kwargs(tmp_path: Path) -> None:
+    parser = argparse.ArgumentParser(prog="affsim")
+    add_eval_policy(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(
+        [
+            "eval-policy",
+            "--env",
+            "affsim/Touch-v0",
+            "--policy",
+            "predictor",
+            "--predictor",
+            "env_fixtures:top_of_category",
+            "--predictor-kwargs",
+            '{"fraction": 0.25}',
+            "--episodes",
+            "2",
+            "--env-kwargs",
+            json.dumps(SMALL),
+            "-o",
+            str(tmp_path / "informed.json"),
+        ]
+    )
+    cfg = config_from_args(args)
+    assert cfg.predictor_kwargs == {"fraction": 0.25}
+    text = args.handler(args)
+    assert "informed reference" in text
+    data = json.loads((tmp_path / "informed.json").read_text())
+    assert data["informed"] is True and data["predictor_kwargs"] == {"fraction": 0.25}
+    assert data["episodes"] == 2
+    plain = run(
+        EvalConfig(
+            env="affsim/Touch-v0", episodes=1, out=str(tmp_path / "o.json"), env_kwargs=SMALL
+        )
+    )
+    assert plain.summary["informed"] is False
+
+
+def test_bad_predictor_kwargs() -> None:
+    with pytest.raises(ValueError, match="without --predictor"):
+        EvalConfig(policy="oracle", predictor_kwargs={"data": "x"})
+    parser = argparse.ArgumentParser(prog="affsim")
+    add_eval_policy(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(["eval-policy", "--predictor-kwargs", "[1]"])
+    with pytest.raises(ValueError, match="JSON object"):
+        config_from_args(args)
+    with pytest.raises(ValueError, match="neither a Predictor nor an InformedPredictor"):
+        load_predictor("builtins:object")
