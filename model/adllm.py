@@ -190,30 +190,40 @@ class AffordanceLLM(nn.Module):
             att[i, : len(r)] = 1
         return ids, att, lab, len(self._prefix_ids)
 
-    def _embed(self, xyz: torch.Tensor, ids: torch.Tensor, start: int) -> torch.Tensor:
+    def _embed(
+        self, xyz: torch.Tensor, ids: torch.Tensor, start: int, cloud: torch.Tensor | None = None
+    ) -> torch.Tensor:
         device = xyz.device
         embeds = self.bundle.embed(ids.to(device))
         point_tokens = self.projector(self.point_encoder(xyz)).to(embeds.dtype)
+        if cloud is not None:
+            point_tokens = point_tokens[cloud]
         p = point_tokens.shape[1]
         return torch.cat([embeds[:, :start], point_tokens, embeds[:, start + p :]], dim=1)
 
     # ---------------------------------------------------------------- forward
     def forward(
-        self, xyz: torch.Tensor, questions: list[str], with_answer: bool = True
+        self,
+        xyz: torch.Tensor,
+        questions: list[str],
+        with_answer: bool = True,
+        cloud: torch.Tensor | None = None,
     ) -> AdllmOutput:
         """Teacher-forced pass with the target answer.
 
         Args:
-            xyz: (B, N, 3) normalised points.
+            xyz: (B, N, 3) normalised points, or (C, N, 3) distinct clouds with ``cloud``.
             questions: B instructions.
             with_answer: append the target answer (training, and fast
                 inference that forces the answer instead of generating it).
+            cloud: (B,) long, the cloud each question asks about; the point
+                encoder and the backbone then run once per cloud.
         """
         device = xyz.device
         n_tok = 1 + self.cfg.point_encoder.num_groups
         answers = [self._answer_ids] * len(questions) if with_answer else None
         ids, att, lab, start = self._sequences(questions, answers, n_tok)
-        hidden = self.bundle.hidden_states(self._embed(xyz, ids, start), att.to(device))
+        hidden = self.bundle.hidden_states(self._embed(xyz, ids, start, cloud), att.to(device))
         ids, lab = ids.to(device), lab.to(device)
         aff_pos = (ids == self.bundle.aff_token_id) & (lab != IGNORE)
         if not bool((aff_pos.sum(1) == 1).all()):
@@ -224,7 +234,7 @@ class AffordanceLLM(nn.Module):
         pick = targets != IGNORE
         text_loss = F.cross_entropy(self.bundle.logits(hidden[:, :-1][pick]).float(), targets[pick])
         prompt = self.aff_proj(aff_hidden.to(xyz.dtype))
-        seg = self.segmenter.segment(xyz, prompt[:, None])
+        seg = self.segmenter.segment(xyz, prompt[:, None], cloud)
         aff_logits = None if self.affordance_head is None else self.affordance_head(prompt)
         return AdllmOutput(
             mask_logits=seg.mask_logits,

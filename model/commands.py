@@ -28,7 +28,13 @@ def add_eval_seg(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--style", default="both", help="questions: reasoning, template or both")
     p.add_argument("--threshold", type=float, default=0.5, help="mask = scores >= THRESHOLD")
-    p.add_argument("--batch-size", type=int, default=8)
+    p.add_argument("--batch-size", type=int, default=8, help="items (or clouds) per step")
+    p.add_argument(
+        "--prompts-per-cloud",
+        type=int,
+        default=1,
+        help="items asked of one cloud per step (ROPS: parts); the backbone runs once per cloud",
+    )
     p.add_argument("--max-items", type=int, default=None, help="evaluate only the first N items")
     p.add_argument("--device", default="cpu", help="torch device")
     p.add_argument(
@@ -61,7 +67,13 @@ def add_train(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--mask-loss", default="bce+dice", help="bce+dice, bce or dice (ablations)")
     p.add_argument("--steps", type=int, default=2000)
-    p.add_argument("--batch-size", type=int, default=8)
+    p.add_argument("--batch-size", type=int, default=8, help="items (or clouds) per step")
+    p.add_argument(
+        "--prompts-per-cloud",
+        type=int,
+        default=1,
+        help="items asked of one cloud per step (ROPS: parts); the backbone runs once per cloud",
+    )
     p.add_argument("--lr", type=float, default=3e-4)
     p.add_argument("--weight-decay", type=float, default=0.0)
     p.add_argument("--warmup-steps", type=int, default=100)

@@ -50,6 +50,9 @@ class Batch:
         texts: B questions (IRAS) or referring expressions (ROPS).
         answers: B target answers ("Sure, it is <AFF>."; "" for ROPS).
         categories: B category names.
+        cloud: (B,) long index of each item's cloud among the batch's distinct
+            clouds (several prompts on one cloud), or None when every item has
+            a cloud of its own.
     """
 
     points: torch.Tensor
@@ -60,6 +63,7 @@ class Batch:
     texts: list[str]
     answers: list[str]
     categories: list[str]
+    cloud: torch.Tensor | None = None
 
     def to(self, device: torch.device | str) -> Batch:
         """The batch with its tensors on ``device``."""
@@ -67,14 +71,35 @@ class Batch:
             k: getattr(self, k).to(device)
             for k in ("points", "mask", "soft", "labels", "affordance")
         }
-        return Batch(**move, texts=self.texts, answers=self.answers, categories=self.categories)
+        cloud = None if self.cloud is None else self.cloud.to(device)
+        return Batch(
+            **move,
+            texts=self.texts,
+            answers=self.answers,
+            categories=self.categories,
+            cloud=cloud,
+        )
+
+    def first_of_clouds(self) -> torch.Tensor:
+        """(C,) long: the first item of each distinct cloud (all items if ``cloud`` is None)."""
+        if self.cloud is None:
+            return torch.arange(len(self), device=self.points.device)
+        c = self.cloud
+        first = torch.full((int(c.max()) + 1,), len(c), dtype=torch.long, device=c.device)
+        first.scatter_reduce_(0, c, torch.arange(len(c), device=c.device), reduce="amin")
+        return first
 
     def __len__(self) -> int:
         return len(self.texts)
 
 
-def collate(items: Sequence[IrasItem | RopsItem]) -> Batch:
-    """Stack items (all IRAS or all ROPS, the same N) into a :class:`Batch`."""
+def collate(items: Sequence[IrasItem | RopsItem], cloud: Sequence[int] | None = None) -> Batch:
+    """Stack items (all IRAS or all ROPS, the same N) into a :class:`Batch`.
+
+    Args:
+        cloud: per item, the index of its cloud among the distinct clouds
+            (items of one cloud must hold the same points); see ``Batch.cloud``.
+    """
     if not items:
         raise ValueError("cannot collate an empty list of items")
     sizes = {len(it.points) for it in items}
@@ -97,8 +122,17 @@ def collate(items: Sequence[IrasItem | RopsItem]) -> Batch:
         affordance = torch.full((len(items),), NO_AFFORDANCE, dtype=torch.long)
         texts = [it.expression for it in items]
         answers = ["" for _ in items]
+    clouds = None if cloud is None else torch.as_tensor(list(cloud), dtype=torch.long)
     return Batch(
-        points, mask, soft, labels, affordance, texts, answers, [it.category for it in items]
+        points,
+        mask,
+        soft,
+        labels,
+        affordance,
+        texts,
+        answers,
+        [it.category for it in items],
+        cloud=clouds,
     )
 
 
@@ -157,25 +191,34 @@ def subsample_items(
             gradient of that strength (:func:`model.augment.density_weights`),
             an augmentation.
     """
-    from model.augment import density_weights
-
     out = []
     for it in items:
-        if n <= 0 or len(it.points) <= n:
-            out.append(it)
-            continue
-        if density > 0:
-            w = density_weights(it.points, density, rng)
-            idx = np.sort(rng.choice(len(it.points), size=n, replace=False, p=w))
-        else:
-            idx = np.sort(rng.choice(len(it.points), size=n, replace=False))
-        fields = {"points": it.points[idx], "mask": it.mask[idx]}
-        if isinstance(it, IrasItem):
-            fields.update(soft=it.soft[idx])
-        if it.labels is not None:
-            fields.update(labels=it.labels[idx])
-        out.append(replace(it, **fields))
+        idx = subsample_index(it.points, n, rng, density)
+        out.append(it if idx is None else take_points(it, idx))
     return out
+
+
+def subsample_index(
+    points: np.ndarray, n: int, rng: np.random.Generator, density: float = 0.0
+) -> np.ndarray | None:
+    """Sorted indices of ``n`` of the (N, 3) ``points`` (see :func:`subsample_items`),
+    or None when there are at most ``n`` (or ``n <= 0``: keep all)."""
+    from model.augment import density_weights
+
+    if n <= 0 or len(points) <= n:
+        return None
+    p = density_weights(points, density, rng) if density > 0 else None
+    return np.sort(rng.choice(len(points), size=n, replace=False, p=p))
+
+
+def take_points(item: IrasItem | RopsItem, idx: np.ndarray) -> IrasItem | RopsItem:
+    """The item restricted to the points ``idx``: every per-point array is cut alike."""
+    fields = {"points": item.points[idx], "mask": item.mask[idx]}
+    if isinstance(item, IrasItem):
+        fields.update(soft=item.soft[idx])
+    if item.labels is not None:
+        fields.update(labels=item.labels[idx])
+    return replace(item, **fields)
 
 
 def evenly_spaced(n: int, k: int) -> list[int]:

@@ -99,9 +99,20 @@ class PointSegmenter(nn.Module):
             self.backbone.eval()
         return self
 
-    def segment(self, xyz: torch.Tensor, prompt: torch.Tensor) -> SegmenterOutput:
-        """Mask logits for xyz (B, N, 3) normalised and prompt (B, P, decoder_dim),
-        and the dense head's label logits (None without the head, or frozen)."""
+    def segment(
+        self, xyz: torch.Tensor, prompt: torch.Tensor, cloud: torch.Tensor | None = None
+    ) -> SegmenterOutput:
+        """Mask logits and the dense head's label logits.
+
+        Args:
+            xyz: (C, N, 3) normalised clouds.
+            prompt: (B, P, decoder_dim), one per mask.
+            cloud: (B,) long, the cloud of each prompt; None means B == C, one each.
+
+        Returns:
+            mask logits (B, N); dense logits (C, N, 18), once per cloud (None
+            without the head, or with the backbone frozen).
+        """
         if self.backbone_frozen:
             with torch.no_grad():
                 feats = self.backbone(xyz)
@@ -110,6 +121,8 @@ class PointSegmenter(nn.Module):
         dense = None
         if self.dense is not None and not self.backbone_frozen:
             dense = self.dense(feats)
+        if cloud is not None:
+            feats, xyz = feats[cloud], xyz[cloud]
         return SegmenterOutput(self.decoder(feats, xyz, prompt), dense)
 
     def forward(self, xyz: torch.Tensor, prompt: torch.Tensor) -> torch.Tensor:
@@ -134,9 +147,11 @@ class RopsModel(nn.Module):
         self.segmenter = PointSegmenter(cfg)
         self.text_proj = mlp(TEXT_DIM, cfg.decoder_dim, cfg.decoder_dim)
 
-    def segment(self, xyz: torch.Tensor, text_features: torch.Tensor) -> SegmenterOutput:
+    def segment(
+        self, xyz: torch.Tensor, text_features: torch.Tensor, cloud: torch.Tensor | None = None
+    ) -> SegmenterOutput:
         """Mask and dense logits (see :meth:`PointSegmenter.segment`)."""
-        return self.segmenter.segment(xyz, self.text_proj(text_features)[:, None])
+        return self.segmenter.segment(xyz, self.text_proj(text_features)[:, None], cloud)
 
     def forward(self, xyz: torch.Tensor, text_features: torch.Tensor) -> torch.Tensor:
         return self.segment(xyz, text_features).mask_logits

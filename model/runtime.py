@@ -70,13 +70,17 @@ class ModelRuntime:
                 without them; ROPS items never use them).
         """
         x = batch.points
+        # Several items of one cloud: the point networks see each cloud once.
+        first = batch.first_of_clouds() if batch.cloud is not None else None
+        clouds = x if first is None else x[first]
+        cloud_labels = batch.labels if first is None else batch.labels[first]
         sample_w = None
         if affordance_weights is not None and self.kind != "rops":
             sample_w = affordance_weights.to(x)[batch.affordance]
         terms: dict[str, torch.Tensor] = {}
         dense = None
         if self.kind == "adllm":
-            out = self.model(x, batch.texts)
+            out = self.model(clouds, batch.texts, cloud=batch.cloud)
             dense = out.dense_logits
             terms["text"] = w.text * out.text_loss
             if w.affordance > 0 and out.affordance_logits is not None:
@@ -91,14 +95,14 @@ class ModelRuntime:
             terms["question"] = F.cross_entropy(question, batch.affordance)
             logits = self.model.combine(labels, question)
         elif self.kind == "rops":
-            seg = self.model.segment(x, self._text(batch.texts, x))
+            seg = self.model.segment(clouds, self._text(batch.texts, x), batch.cloud)
             logits, dense = seg.mask_logits, seg.dense_logits
         else:
             logits = self.model(x, self._text(batch.texts, x))
         terms["mask"] = w.mask * mask_loss(logits, batch.mask, sample_w, w.mask_kind)
         if w.dense > 0 and dense is not None:
             terms["dense"] = w.dense * F.binary_cross_entropy_with_logits(
-                dense.float(), batch.labels
+                dense.float(), cloud_labels
             )
         total = sum(terms.values())
         return total, {k: float(v.detach()) for k, v in terms.items()}

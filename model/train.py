@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +26,7 @@ from tqdm import tqdm
 from affsim.dataset.reader import IrasDataset, IrasItem, RopsDataset
 from affsim.io import write_text
 from model import metrics
-from model.augment import NO_AUGMENT, AugmentConfig, augment_items
+from model.augment import NO_AUGMENT, AugmentConfig, augment_items, augment_points
 from model.checkpoint import (
     build_model,
     load_checkpoint,
@@ -39,7 +39,9 @@ from model.data import (
     collate,
     count_region_points,
     evenly_spaced,
+    subsample_index,
     subsample_items,
+    take_points,
     unbalanced_factors,
 )
 from model.runtime import TEXT_KINDS, LossWeights, ModelRuntime
@@ -113,6 +115,33 @@ def _batch_indices(n_items: int, batch_size: int, step: int, seed: int) -> tuple
         epoch = e if epoch is None else epoch
         out.append(int(np.random.default_rng([seed, e]).permutation(n_items)[i]))
     return int(epoch), out
+
+
+def _training_batch(cfg: TrainConfig, train, groups, step: int, augment: AugmentConfig):
+    """(epoch, batch) of ``step``: ``batch_size`` items, or with ``groups``
+    (``prompts_per_cloud > 1``) ``batch_size`` clouds with up to that many of
+    their items each, which share one subsample and one augmentation."""
+    rng = np.random.default_rng([cfg.seed, step])
+    if groups is None:
+        epoch, idx = _batch_indices(len(train), cfg.batch_size, step, cfg.seed)
+        train.set_epoch(epoch)
+        items = subsample_items([train[i] for i in idx], cfg.points, rng, augment.density)
+        return epoch, collate(augment_items(items, augment, rng))
+    epoch, gidx = _batch_indices(len(groups), cfg.batch_size, step, cfg.seed)
+    train.set_epoch(epoch)
+    items, cloud = [], []
+    for c, g in enumerate(gidx):
+        members = groups[g]
+        if len(members) > cfg.prompts_per_cloud:
+            members = sorted(rng.choice(members, cfg.prompts_per_cloud, replace=False).tolist())
+        group = [train[int(i)] for i in members]
+        idx = subsample_index(group[0].points, cfg.points, rng, augment.density)
+        if idx is not None:
+            group = [take_points(it, idx) for it in group]
+        points = augment_points(group[0].points, augment, rng)
+        items += [replace(it, points=points) for it in group]
+        cloud += [c] * len(group)
+    return epoch, collate(items, cloud)
 
 
 def _schedule(cfg: TrainConfig):
@@ -366,12 +395,10 @@ def run_train(
         desc=f"train {cfg.kind}",
     )
     running: dict[str, list[float]] = {}
+    groups = train.cloud_groups() if cfg.prompts_per_cloud > 1 else None
     for step in bar:
-        epoch, idx = _batch_indices(len(train), cfg.batch_size, step, cfg.seed)
-        train.set_epoch(epoch)
-        rng = np.random.default_rng([cfg.seed, step])
-        items = subsample_items([train[i] for i in idx], cfg.points, rng, augment.density)
-        batch = collate(augment_items(items, augment, rng)).to(device)
+        epoch, batch = _training_batch(cfg, train, groups, step, augment)
+        batch = batch.to(device)
         runtime.model.train()
         torch.manual_seed(cfg.seed * 1_000_003 + step)
         loss, terms = runtime.losses(batch, weights, loss_w)

@@ -23,7 +23,11 @@ class TrainConfig:
     init_from: str | None = None  # ROPS checkpoint for the adllm IRAS stage
     no_rops: bool = False  # ablation: IRAS from scratch (init_from must then be None)
     steps: int = 2000  # optimiser steps
-    batch_size: int = 8
+    batch_size: int = 8  # items per step; clouds per step when prompts_per_cloud > 1
+    # Items (parts for ROPS, affordances for IRAS) asked of one cloud in a step:
+    # the backbone runs once per cloud, the decoder once per item, so ROPS gets
+    # several masks' supervision per backbone pass.  1: one item per cloud.
+    prompts_per_cloud: int = 1
     lr: float = 3e-4  # peak learning rate (AdamW)
     weight_decay: float = 0.0
     warmup_steps: int = 100  # linear warm-up, then cosine decay to 0
@@ -80,7 +84,14 @@ class TrainConfig:
                 "the adllm IRAS stage starts from a ROPS checkpoint: pass init_from "
                 "(train one with --stage rops) or no_rops=True for the ablation"
             )
-        for name in ("steps", "batch_size", "save_every", "log_every", "val_items"):
+        for name in (
+            "steps",
+            "batch_size",
+            "save_every",
+            "log_every",
+            "val_items",
+            "prompts_per_cloud",
+        ):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         for name in ("llm_lr_scale", "backbone_lr_scale"):

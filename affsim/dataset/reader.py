@@ -196,6 +196,13 @@ class _Base:
     def __len__(self) -> int:
         return len(self._index)
 
+    def cloud_groups(self) -> list[tuple[int, ...]]:
+        """Item indices grouped by the cloud they share (one shape's view), in order."""
+        groups: dict[tuple, list[int]] = {}
+        for i, entry in enumerate(self._index):
+            groups.setdefault(entry[:3], []).append(i)
+        return [tuple(g) for g in groups.values()]
+
 
 class IrasDataset(_Base):
     """IRAS items of one split.

@@ -351,3 +351,42 @@ def test_configs_from_older_checkpoints_keep_their_architecture() -> None:
     assert cfg.system_prompt is None and not cfg.affordance_head
     assert not (cfg.segmenter.logit_bias or cfg.segmenter.dense_head or cfg.segmenter.direct)
     assert AdllmConfig.from_dict(AdllmConfig().to_dict()) == AdllmConfig()
+
+
+def test_prompts_per_cloud_share_one_cloud_and_match_the_flat_loss(data, tmp_path) -> None:
+    from affsim.dataset.reader import RopsDataset
+    from model.augment import AugmentConfig
+    from model.runtime import LossWeights
+    from model.train import _build, _training_batch
+
+    cfg = TrainConfig(
+        out=str(tmp_path / "g"), stage="rops", data=str(data), prompts_per_cloud=3, **_tiny()
+    )
+    train = RopsDataset(data, "train", views=("full",), rng_seed=0)
+    groups = train.cloud_groups()
+    assert sum(len(g) for g in groups) == len(train) and max(len(g) for g in groups) > 1
+    _, batch = _training_batch(cfg, train, groups, 0, AugmentConfig())
+    assert batch.cloud is not None and len(batch) > cfg.batch_size
+    first = batch.first_of_clouds()
+    assert len(first) == cfg.batch_size
+    for i, c in enumerate(batch.cloud.tolist()):
+        assert torch.equal(batch.points[i], batch.points[first[c]])
+    # the same items, each with its own copy of the cloud, give the same loss
+    runtime = _build(cfg, torch.device("cpu"))
+    runtime.model.eval()
+    w = LossWeights(dense=1.0)
+    with torch.no_grad():
+        grouped = runtime.losses(batch, None, w)[1]
+        flat = runtime.losses(replace(batch, cloud=None), None, w)[1]
+    assert grouped["mask"] == pytest.approx(flat["mask"], rel=1e-5)
+
+
+def test_rops_trains_with_several_parts_per_cloud(data, tmp_path) -> None:
+    cfg = TrainConfig(
+        out=str(tmp_path / "p"), stage="rops", data=str(data), prompts_per_cloud=4, **_tiny()
+    )
+    result = run_train(cfg, progress=False)
+    rows = [
+        json.loads(x) for x in (result.checkpoint.parent / "metrics.jsonl").read_text().splitlines()
+    ]
+    assert all(np.isfinite(r["mask"]) and np.isfinite(r["dense"]) for r in rows if "loss" in r)
