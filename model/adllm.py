@@ -10,11 +10,27 @@ Pipeline for a batch of clouds (B, N, 3) and questions:
 3. the last-layer hidden state at the <AFF> position is projected by an MLP to
    the decoder's width (the prompt token);
 4. the point backbone f_PB gives dense per-point features and the Affordance
-   Decoder f_AFD decodes the prompt against them into mask logits (B, N).
+   Decoder f_AFD decodes the prompt against them into mask logits (B, N);
+5. the label route (``label_route``): an affordance head reads the prompt
+   (18 logits) and its softmax weighs the segmenter's dense label maps (the
+   backbone's per-point logits of the 18 affordances, :mod:`model.rops`),
+   which are added to the decoder's logits.
 
 Loss: text cross-entropy on the answer tokens only (the vocabulary projection is
 applied to those positions alone, never to the prompt and point tokens) plus
-the weighted BCE + Dice mask loss (:mod:`model.losses`).
+the weighted BCE + Dice mask loss (:mod:`model.losses`), the affordance head's
+cross-entropy and the dense label loss.
+
+Why the route, measured on this machine (all 23 categories, the prompt path
+exactly the paper's otherwise): after 200 IRAS steps from a ROPS checkpoint
+the paper's path alone gave val mIoU^i 3.3% and the same mask for every
+question (mean IoU 0.90 between the masks of two affordances of one shape;
+ground truth 0.09), because a randomly initialised <AFF> projection gives the
+ROPS decoder prompts it has never seen and it learns to read them only slowly.
+The route lets the mask follow the question as soon as the affordance head
+separates the questions.  Every path to the mask still starts at the <AFF>
+hidden state and meets the dense point features; ``label_route=False`` (and
+``affordance_weight=0`` in training) is the paper's model exactly.
 """
 
 from __future__ import annotations
@@ -46,8 +62,18 @@ class AdllmConfig:
     # The chat's system message; None keeps the chat template's own default.
     system_prompt: str | None = SYSTEM_PROMPT
     # An 18-way affordance classifier on the <AFF> prompt token, trained beside
-    # the mask (see AffordanceLLM); only a training signal, never read at inference.
+    # the mask (see AffordanceLLM).
     affordance_head: bool = True
+    # Add to the decoder's logits the segmenter's dense label maps weighted by
+    # the affordance head's softmax (see AffordanceLLM); needs both heads.
+    label_route: bool = True
+
+    def __post_init__(self) -> None:
+        if self.label_route and not (self.affordance_head and self.segmenter.dense_head):
+            raise ValueError(
+                "label_route needs affordance_head=True and segmenter.dense_head=True; "
+                "turn it off for a model without them"
+            )
 
     def to_dict(self) -> dict:
         return {
@@ -56,6 +82,7 @@ class AdllmConfig:
             "segmenter": self.segmenter.to_dict(),
             "system_prompt": self.system_prompt,
             "affordance_head": self.affordance_head,
+            "label_route": self.label_route,
         }
 
     @classmethod
@@ -68,6 +95,7 @@ class AdllmConfig:
             segmenter=SegmenterConfig.from_dict(d["segmenter"]),
             system_prompt=d.get("system_prompt"),
             affordance_head=bool(d.get("affordance_head", False)),
+            label_route=bool(d.get("label_route", False)),
         )
 
 
@@ -114,7 +142,9 @@ class AffordanceLLM(nn.Module):
         # mask loss is met as well by one mask per shape (the union of its
         # regions).  The pretrained LLM's <AFF> states differ by 1-2% between
         # questions; this head gives LoRA, the <AFF> row and the projection a
-        # direct signal to carry the asked affordance into the prompt.
+        # direct signal to carry the asked affordance into the prompt.  With
+        # the label route its softmax also weighs the segmenter's dense label
+        # maps into the mask (module docstring).
         self.affordance_head = (
             nn.Linear(cfg.segmenter.decoder_dim, NUM_AFFORDANCES) if cfg.affordance_head else None
         )
@@ -234,10 +264,26 @@ class AffordanceLLM(nn.Module):
         pick = targets != IGNORE
         text_loss = F.cross_entropy(self.bundle.logits(hidden[:, :-1][pick]).float(), targets[pick])
         prompt = self.aff_proj(aff_hidden.to(xyz.dtype))
+        return self._decode(xyz, prompt, cloud, text_loss, aff_hidden)
+
+    def _decode(
+        self,
+        xyz: torch.Tensor,
+        prompt: torch.Tensor,
+        cloud: torch.Tensor | None,
+        text_loss: torch.Tensor | None,
+        aff_hidden: torch.Tensor,
+    ) -> AdllmOutput:
+        """The mask of the <AFF> prompt (B, D) on the clouds xyz (C, N, 3)."""
         seg = self.segmenter.segment(xyz, prompt[:, None], cloud)
         aff_logits = None if self.affordance_head is None else self.affordance_head(prompt)
+        logits = seg.mask_logits
+        if self.cfg.label_route:
+            dense = seg.dense_logits if cloud is None else seg.dense_logits[cloud]
+            weights = aff_logits.softmax(dim=-1)  # (B, 18)
+            logits = logits + torch.einsum("ba,bna->bn", weights, dense)
         return AdllmOutput(
-            mask_logits=seg.mask_logits,
+            mask_logits=logits,
             text_loss=text_loss,
             aff_hidden=aff_hidden,
             affordance_logits=aff_logits,
@@ -271,5 +317,6 @@ class AffordanceLLM(nn.Module):
         if aff not in generated:
             return self.forward(xyz, [question]).mask_logits[0], text, False
         # the state at the generated <AFF>, as a full forward pass would give it
-        prompt = self.aff_proj(hidden[generated.index(aff)][None].to(xyz.dtype))[:, None]
-        return self.segmenter(xyz, prompt)[0], text, True
+        aff_hidden = hidden[generated.index(aff)][None]
+        prompt = self.aff_proj(aff_hidden.to(xyz.dtype))
+        return self._decode(xyz, prompt, None, None, aff_hidden).mask_logits[0], text, True

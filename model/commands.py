@@ -95,6 +95,11 @@ def add_train(sub: argparse._SubParsersAction) -> None:
         default=1.0,
         help="rops/adllm: weight of the backbone's dense label head (0: none)",
     )
+    p.add_argument(
+        "--no-label-route",
+        action="store_true",
+        help="adllm: no label route (the paper's mask path alone)",
+    )
     p.add_argument("--llm-lr-scale", type=float, default=1.0, help="adllm: lr factor of LoRA/<AFF>")
     p.add_argument(
         "--backbone-lr-scale", type=float, default=1.0, help="adllm: lr factor of the backbone"

@@ -11,8 +11,8 @@ every point, trained with BCE (``dense_head``).  One referred part per sample
 is a sparse signal for a backbone that starts from random weights: on all 23
 categories the mask loss alone sat on the "predict nothing" plateau for
 hundreds of steps.  The dense head supervises every point of every cloud, and
-the labels it learns are the regions stage 2 asks about; it is a training
-signal only, the mask still comes from the decoder and its prompt.
+the labels it learns are the regions stage 2 asks about (3D-ADLLM can route
+its prompt through them, see :mod:`model.adllm`).
 """
 
 from __future__ import annotations
@@ -111,16 +111,14 @@ class PointSegmenter(nn.Module):
 
         Returns:
             mask logits (B, N); dense logits (C, N, 18), once per cloud (None
-            without the head, or with the backbone frozen).
+            without the head).
         """
         if self.backbone_frozen:
             with torch.no_grad():
                 feats = self.backbone(xyz)
         else:
             feats = self.backbone(xyz)
-        dense = None
-        if self.dense is not None and not self.backbone_frozen:
-            dense = self.dense(feats)
+        dense = None if self.dense is None else self.dense(feats)
         if cloud is not None:
             feats, xyz = feats[cloud], xyz[cloud]
         return SegmenterOutput(self.decoder(feats, xyz, prompt), dense)

@@ -7,10 +7,10 @@ the validation loop and :class:`model.predictor.AffordancePredictor` share it:
 kind        input                            loss
 =========== ================================ =====================================
 rops        points + text features           mask loss on the referred part
-                                             + dense label head (BCE, 18 labels)
+                                             + dense label head (BCE + Dice, 18 labels)
 adllm       points + question (the LLM)      answer cross-entropy + weighted mask
                                              + affordance classifier on <AFF> (CE)
-                                             + dense label head (BCE)
+                                             + dense label head (BCE + Dice)
 openad      points + text features           weighted mask loss
 closed_set  points + text features           weighted mask + 18 label maps (BCE)
                                              + question classifier (CE)
@@ -26,7 +26,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from model.data import Batch
-from model.losses import MaskLoss, mask_loss
+from model.losses import MaskLoss, dense_label_loss, mask_loss
 
 TEXT_KINDS = ("rops", "openad", "closed_set")  # kinds prompted by sentence embeddings
 
@@ -101,9 +101,7 @@ class ModelRuntime:
             logits = self.model(x, self._text(batch.texts, x))
         terms["mask"] = w.mask * mask_loss(logits, batch.mask, sample_w, w.mask_kind)
         if w.dense > 0 and dense is not None:
-            terms["dense"] = w.dense * F.binary_cross_entropy_with_logits(
-                dense.float(), cloud_labels
-            )
+            terms["dense"] = w.dense * dense_label_loss(dense.float(), cloud_labels)
         total = sum(terms.values())
         return total, {k: float(v.detach()) for k, v in terms.items()}
 

@@ -75,6 +75,7 @@ def model_config(cfg: TrainConfig) -> dict:
         return {
             "system_prompt": cfg.system_prompt,
             "affordance_head": cfg.affordance_weight > 0,
+            "label_route": cfg.label_route,
             "llm": {
                 "backend": cfg.llm,
                 "num_layers": cfg.llm_layers or None,
@@ -435,6 +436,7 @@ def config_from_args(args) -> TrainConfig:
     unbalanced = not fields.pop("no_unbalanced")
     fields["prior_init"] = not fields.pop("no_prior_init", False)
     fields["augment"] = not fields.pop("no_augment", False)
+    fields["label_route"] = not fields.pop("no_label_route", False)
     prompt = fields.pop("system_prompt", None)
     if prompt is not None:
         fields["system_prompt"] = None if prompt == "template" else prompt

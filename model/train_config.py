@@ -41,7 +41,8 @@ class TrainConfig:
     unbalanced: bool = True  # weigh samples by the per-affordance factor
     text_weight: float = 1.0  # weight of the answer cross-entropy
     affordance_weight: float = 0.5  # adllm: the <AFF> affordance classifier's CE (0: no head)
-    dense_weight: float = 1.0  # rops/adllm: the backbone's dense label head's BCE (0: no head)
+    dense_weight: float = 1.0  # rops/adllm: the dense label head's BCE + Dice (0: no head)
+    label_route: bool = True  # adllm: weigh the dense label maps by the affordance head
     llm_lr_scale: float = 1.0  # adllm: lr factor of LoRA and the <AFF> rows
     backbone_lr_scale: float = 1.0  # adllm: lr factor of the ROPS-initialised point backbone
     freeze_backbone: bool = False  # adllm IRAS: keep the ROPS backbone fixed (cheaper steps)
@@ -99,6 +100,11 @@ class TrainConfig:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.dense_weight < 0:
             raise ValueError(f"dense_weight must be >= 0, got {self.dense_weight}")
+        if self.label_route and (self.affordance_weight <= 0 or self.dense_weight <= 0):
+            raise ValueError(
+                "label_route needs affordance_weight > 0 and dense_weight > 0 "
+                "(pass --no-label-route for the paper's model without them)"
+            )
         if self.affordance_weight < 0 or not 0.0 <= self.free_rotation <= 1.0:
             raise ValueError(
                 f"affordance_weight must be >= 0 and free_rotation in [0, 1], got "

@@ -102,3 +102,21 @@ def test_answer_generates_text_and_a_mask(model: AffordanceLLM) -> None:
     logits, text, generated = model.answer(_cloud(1), "Where do I hold this mug?", max_new_tokens=6)
     assert logits.shape == (N,)
     assert isinstance(text, str) and isinstance(generated, bool)
+
+
+def test_label_route_adds_the_dense_maps_weighted_by_the_affordance_head(model) -> None:
+    xyz = _cloud(2)
+    prompt = torch.randn(2, model.cfg.segmenter.decoder_dim)
+    with torch.no_grad():
+        out = model._decode(xyz, prompt, None, None, torch.zeros(2, 1))
+        seg = model.segmenter.segment(xyz, prompt[:, None])
+        weights = model.affordance_head(prompt).softmax(-1)
+    expected = seg.mask_logits + (weights[:, None, :] * seg.dense_logits).sum(-1)
+    assert torch.allclose(out.mask_logits, expected, atol=1e-5)
+    assert out.affordance_logits.shape == (2, 18)
+
+
+def test_a_label_route_needs_both_heads() -> None:
+    with pytest.raises(ValueError, match="label_route"):
+        AdllmConfig(affordance_head=False)
+    AdllmConfig(affordance_head=False, label_route=False)  # the paper's model

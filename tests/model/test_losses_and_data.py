@@ -68,3 +68,21 @@ def test_normalize_points_centres_into_the_unit_sphere() -> None:
     assert torch.allclose(centre, torch.zeros(1, 3), atol=1e-6)
     with pytest.raises(ValueError, match=r"\(B, N, 3\)"):
         normalize_points(torch.zeros(4, 3))
+
+
+def test_dense_label_loss_counts_dice_of_present_labels_only() -> None:
+    from model.losses import dense_label_loss
+
+    labels = torch.zeros(1, 10, 3)
+    labels[0, :4, 1] = 1  # only label 1 is present
+    good = torch.full((1, 10, 3), -20.0)
+    good[0, :4, 1] = 20.0
+    assert float(dense_label_loss(good, labels)) < 1e-3
+    # predicting an absent label costs BCE, but no Dice term of its own
+    wrong = good.clone()
+    wrong[0, :, 2] = 20.0
+    bce_only = torch.nn.functional.binary_cross_entropy_with_logits(wrong, labels)
+    assert float(dense_label_loss(wrong, labels)) == pytest.approx(float(bce_only), abs=1e-3)
+    # missing the present label costs its Dice (about 1) on top of BCE
+    miss = torch.full((1, 10, 3), -20.0)
+    assert float(dense_label_loss(miss, labels)) > 1.0
