@@ -373,6 +373,10 @@ def run_train(
     log_path = out / METRICS
     log = _read_log(log_path, start)
     val_idx = evenly_spaced(len(val), cfg.val_items)
+    # Training wall time across resumptions (validation and saving included),
+    # logged with every row so a run's cost can be read off its log.
+    wall_before = max((r.get("wall_s", 0.0) for r in log), default=0.0)
+    t_loop = time.perf_counter()
 
     def save(step: int) -> None:
         save_checkpoint(
@@ -413,6 +417,7 @@ def run_train(
         done = step + 1
         if done % cfg.log_every == 0 or done == cfg.steps:
             row = {"step": done, "epoch": epoch, "lr": sched.get_last_lr()[0]}
+            row["wall_s"] = wall_before + time.perf_counter() - t_loop
             row.update({k: float(np.mean(v)) for k, v in running.items()})
             running.clear()
             log.append(row)

@@ -390,3 +390,42 @@ def test_rops_trains_with_several_parts_per_cloud(data, tmp_path) -> None:
         json.loads(x) for x in (result.checkpoint.parent / "metrics.jsonl").read_text().splitlines()
     ]
     assert all(np.isfinite(r["mask"]) and np.isfinite(r["dense"]) for r in rows if "loss" in r)
+
+
+def test_the_papers_configuration_trains_on_the_tiny_model(tmp_path) -> None:
+    """The whole LLM with LoRA on every layer, 2048 points and the paper's mask
+    path alone (no label route, no affordance head) stay selectable."""
+    from affsim.dataset.build import BuildConfig, build
+
+    data = tmp_path / "ds2048"
+    build(
+        BuildConfig(
+            out=str(data),
+            shapes_per_category=3,
+            categories=("Mug",),
+            views=("full",),
+            n_points=2048,
+            split_fractions=(0.34, 0.33, 0.33),
+        ),
+        progress=False,
+    )
+    base = dict(_tiny(), data=str(data), points=2048, llm_layers=0)
+    rops = run_train(TrainConfig(out=str(tmp_path / "r"), stage="rops", **base), progress=False)
+    cfg = TrainConfig(
+        out=str(tmp_path / "i"),
+        init_from=str(rops.checkpoint),
+        label_route=False,
+        affordance_weight=0.0,
+        **base,
+    )
+    result = run_train(cfg, progress=False)
+    model, info = load_checkpoint(result.checkpoint)
+    assert info.model_config["llm"]["num_layers"] is None
+    assert not info.model_config["label_route"] and not info.model_config["affordance_head"]
+    layers = model.bundle._hf.model.layers
+    assert len(layers) == 2  # every layer of the tiny Llama
+    for layer in layers:
+        for proj in ("q_proj", "k_proj", "v_proj", "o_proj"):
+            assert hasattr(getattr(layer.self_attn, proj), "lora_A"), proj
+    out = model(torch.rand(1, 2048, 3) * 2 - 1, ["Where do I hold this mug?"])
+    assert out.mask_logits.shape == (1, 2048) and out.affordance_logits is None
