@@ -69,8 +69,14 @@ class OpenAdModel(nn.Module):
         """(B, N, 3) -> (B, N, 384) unit-length point embeddings."""
         return F.normalize(self.point_proj(self.backbone(xyz)), dim=-1)
 
-    def forward(self, xyz: torch.Tensor, text_features: torch.Tensor) -> torch.Tensor:
+    def forward(
+        self, xyz: torch.Tensor, text_features: torch.Tensor, cloud: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        """Mask logits (B, N); with ``cloud`` (B,) the clouds xyz (C, N, 3) are
+        embedded once each and shared by their prompts."""
         phi = self.point_embeddings(xyz)
+        if cloud is not None:
+            phi = phi[cloud]
         t = F.normalize(text_features.to(phi), dim=-1)
         cos_text = torch.einsum("bnd,bd->bn", phi, t)
         cos_none = phi @ self.class_features[0].to(phi)
@@ -107,8 +113,13 @@ class ClosedSetSegmenter(nn.Module):
         p = torch.einsum("bnc,bc->bn", label_logits.sigmoid(), mix).clamp(1e-6, 1 - 1e-6)
         return torch.logit(p)
 
-    def forward(self, xyz: torch.Tensor, text_features: torch.Tensor) -> torch.Tensor:
-        return self.combine(self.label_logits(xyz), self.question_logits(text_features.to(xyz)))
+    def forward(
+        self, xyz: torch.Tensor, text_features: torch.Tensor, cloud: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        labels = self.label_logits(xyz)
+        if cloud is not None:
+            labels = labels[cloud]
+        return self.combine(labels, self.question_logits(text_features.to(xyz)))
 
 
 BASELINES = {"openad": OpenAdModel, "closed_set": ClosedSetSegmenter}

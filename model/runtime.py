@@ -89,7 +89,8 @@ class ModelRuntime:
                 )
             logits = out.mask_logits
         elif self.kind == "closed_set":
-            labels = self.model.label_logits(x)
+            labels = self.model.label_logits(clouds)
+            labels = labels if batch.cloud is None else labels[batch.cloud]
             question = self.model.question_logits(self._text(batch.texts, x))
             terms["labels"] = F.binary_cross_entropy_with_logits(labels, batch.labels)
             terms["question"] = F.cross_entropy(question, batch.affordance)
@@ -98,7 +99,7 @@ class ModelRuntime:
             seg = self.model.segment(clouds, self._text(batch.texts, x), batch.cloud)
             logits, dense = seg.mask_logits, seg.dense_logits
         else:
-            logits = self.model(x, self._text(batch.texts, x))
+            logits = self.model(clouds, self._text(batch.texts, x), batch.cloud)
         terms["mask"] = w.mask * mask_loss(logits, batch.mask, sample_w, w.mask_kind)
         if w.dense > 0 and dense is not None:
             terms["dense"] = w.dense * dense_label_loss(dense.float(), cloud_labels)
