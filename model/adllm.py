@@ -7,8 +7,9 @@ Pipeline for a batch of clouds (B, N, 3) and questions:
    projector maps them to the LLM's width;
 2. the LLM reads ``[chat prefix][point tokens][question, assistant header]
    [answer]``; the answer is "Sure, it is <AFF>." plus the end-of-turn token;
-3. the last-layer hidden state at the <AFF> position is projected by an MLP to
-   the decoder's width (the prompt token);
+3. the last-layer hidden state at the <AFF> position is standardised
+   (``aff_norm``) and projected by an MLP to the decoder's width (the prompt
+   token);
 4. the point backbone f_PB gives dense per-point features and the Affordance
    Decoder f_AFD decodes the prompt against them into mask logits (B, N);
 5. the label route (``label_route``): an affordance head reads the prompt
@@ -64,6 +65,8 @@ class AdllmConfig:
     # An 18-way affordance classifier on the <AFF> prompt token, trained beside
     # the mask (see AffordanceLLM).
     affordance_head: bool = True
+    # Standardise the <AFF> hidden state (BatchNorm1d) before its projection.
+    aff_norm: bool = True
     # Add to the decoder's logits the segmenter's dense label maps weighted by
     # the affordance head's softmax (see AffordanceLLM); needs both heads.
     label_route: bool = True
@@ -83,6 +86,7 @@ class AdllmConfig:
             "system_prompt": self.system_prompt,
             "affordance_head": self.affordance_head,
             "label_route": self.label_route,
+            "aff_norm": self.aff_norm,
         }
 
     @classmethod
@@ -96,6 +100,7 @@ class AdllmConfig:
             system_prompt=d.get("system_prompt"),
             affordance_head=bool(d.get("affordance_head", False)),
             label_route=bool(d.get("label_route", False)),
+            aff_norm=bool(d.get("aff_norm", False)),
         )
 
 
@@ -135,6 +140,13 @@ class AffordanceLLM(nn.Module):
         self.point_encoder = PointBertEncoder(cfg.point_encoder)
         self.projector = mlp(self.point_encoder.out_dim, h, h)
         self.segmenter = PointSegmenter(cfg.segmenter)
+        # Why a norm: the pretrained LLM's <AFF> states share one large
+        # component (cosine 0.98-0.99 between questions), so the asked
+        # affordance sits in a 1-2% residual.  Measured on 384 training items
+        # of all 23 categories with the untrained LoRA: a linear probe on the
+        # raw states reached 35% test accuracy over the 18 affordances after
+        # 300 Adam steps, on standardised states 68% (44% after 50 steps).
+        self.aff_norm = nn.BatchNorm1d(h) if cfg.aff_norm else nn.Identity()
         self.aff_proj = mlp(h, h, cfg.segmenter.decoder_dim)
         # Why a classifier on the prompt: the answer before <AFF> ("Sure, it
         # is") is the same for every question, so the answer loss teaches the
@@ -176,6 +188,8 @@ class AffordanceLLM(nn.Module):
             "segmenter": self.segmenter,
             "aff_proj": self.aff_proj,
         }
+        if self.cfg.aff_norm:
+            parts["aff_norm"] = self.aff_norm
         if self.affordance_head is not None:
             parts["affordance_head"] = self.affordance_head
         return parts
@@ -263,7 +277,7 @@ class AffordanceLLM(nn.Module):
         targets = lab[:, 1:]
         pick = targets != IGNORE
         text_loss = F.cross_entropy(self.bundle.logits(hidden[:, :-1][pick]).float(), targets[pick])
-        prompt = self.aff_proj(aff_hidden.to(xyz.dtype))
+        prompt = self.aff_proj(self.aff_norm(aff_hidden.to(xyz.dtype)))
         return self._decode(xyz, prompt, cloud, text_loss, aff_hidden)
 
     def _decode(
@@ -318,5 +332,5 @@ class AffordanceLLM(nn.Module):
             return self.forward(xyz, [question]).mask_logits[0], text, False
         # the state at the generated <AFF>, as a full forward pass would give it
         aff_hidden = hidden[generated.index(aff)][None]
-        prompt = self.aff_proj(aff_hidden.to(xyz.dtype))
+        prompt = self.aff_proj(self.aff_norm(aff_hidden.to(xyz.dtype)))
         return self._decode(xyz, prompt, None, None, aff_hidden).mask_logits[0], text, True
