@@ -67,6 +67,8 @@ class AdllmConfig:
     affordance_head: bool = True
     # Standardise the <AFF> hidden state (BatchNorm1d) before its projection.
     aff_norm: bool = True
+    # Layer-normalise the projected point tokens to the word embeddings' scale.
+    point_token_norm: bool = True
     # Add to the decoder's logits the segmenter's dense label maps weighted by
     # the affordance head's softmax (see AffordanceLLM); needs both heads.
     label_route: bool = True
@@ -87,6 +89,7 @@ class AdllmConfig:
             "affordance_head": self.affordance_head,
             "label_route": self.label_route,
             "aff_norm": self.aff_norm,
+            "point_token_norm": self.point_token_norm,
         }
 
     @classmethod
@@ -101,6 +104,7 @@ class AdllmConfig:
             affordance_head=bool(d.get("affordance_head", False)),
             label_route=bool(d.get("label_route", False)),
             aff_norm=bool(d.get("aff_norm", False)),
+            point_token_norm=bool(d.get("point_token_norm", False)),
         )
 
 
@@ -139,6 +143,17 @@ class AffordanceLLM(nn.Module):
         h = self.bundle.hidden_size
         self.point_encoder = PointBertEncoder(cfg.point_encoder)
         self.projector = mlp(self.point_encoder.out_dim, h, h)
+        # Why: nothing bounds the projector's output, and in 300 IRAS steps the
+        # point tokens' norm grew from 4.8 to 33 while SmolLM2's word
+        # embeddings have norm ~2.9, so 33 point tokens outweighed the
+        # question in every attention layer.  A LayerNorm whose gain starts at
+        # the embeddings' RMS keeps them on the words' scale.
+        self.point_norm = nn.LayerNorm(h) if cfg.point_token_norm else nn.Identity()
+        if cfg.point_token_norm:
+            with torch.no_grad():
+                ids = torch.arange(min(4096, len(self.bundle.tokenizer)), device=self.bundle.device)
+                rows = self.bundle.embed(ids[None])[0]
+                self.point_norm.weight.fill_(float(rows.float().pow(2).mean().sqrt()))
         self.segmenter = PointSegmenter(cfg.segmenter)
         # Why a norm: the pretrained LLM's <AFF> states share one large
         # component (cosine 0.98-0.99 between questions), so the asked
@@ -190,6 +205,8 @@ class AffordanceLLM(nn.Module):
         }
         if self.cfg.aff_norm:
             parts["aff_norm"] = self.aff_norm
+        if self.cfg.point_token_norm:
+            parts["point_norm"] = self.point_norm
         if self.affordance_head is not None:
             parts["affordance_head"] = self.affordance_head
         return parts
@@ -239,7 +256,7 @@ class AffordanceLLM(nn.Module):
     ) -> torch.Tensor:
         device = xyz.device
         embeds = self.bundle.embed(ids.to(device))
-        point_tokens = self.projector(self.point_encoder(xyz)).to(embeds.dtype)
+        point_tokens = self.point_norm(self.projector(self.point_encoder(xyz))).to(embeds.dtype)
         if cloud is not None:
             point_tokens = point_tokens[cloud]
         p = point_tokens.shape[1]

@@ -343,13 +343,19 @@ def test_configs_from_older_checkpoints_keep_their_architecture() -> None:
     from model.adllm import AdllmConfig
 
     old = AdllmConfig().to_dict()
-    for key in ("system_prompt", "affordance_head", "label_route", "aff_norm"):
+    for key in (
+        "system_prompt",
+        "affordance_head",
+        "label_route",
+        "aff_norm",
+        "point_token_norm",
+    ):
         old.pop(key)
     for key in ("logit_bias", "dense_head", "direct"):
         old["segmenter"].pop(key)
     cfg = AdllmConfig.from_dict(old)
     assert cfg.system_prompt is None and not (cfg.affordance_head or cfg.label_route)
-    assert not cfg.aff_norm
+    assert not (cfg.aff_norm or cfg.point_token_norm)
     assert not (cfg.segmenter.logit_bias or cfg.segmenter.dense_head or cfg.segmenter.direct)
     assert AdllmConfig.from_dict(AdllmConfig().to_dict()) == AdllmConfig()
 
