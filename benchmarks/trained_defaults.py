@@ -20,12 +20,19 @@ def summarise(run: Path) -> dict:
     tc = config["train_config"]
     rows = [json.loads(x) for x in (run / "metrics.jsonl").read_text().splitlines() if x.strip()]
     val = [r for r in rows if "val_miou_i" in r]
-    last = [r for r in rows if "loss" in r][-1]
+    train_rows = [r for r in rows if "loss" in r]
+    last = train_rows[-1]
     return {
+        "wall_s": last.get("wall_s"),
+        "overlap": [
+            (r["step"], r["val_overlap"], r["val_overlap_gt"]) for r in val if "val_overlap" in r
+        ],
         "run": run.name,
         "kind": config["kind"],
         "step": config["step"],
-        "samples": config["step"] * tc["batch_size"],
+        # items seen; with several prompts per cloud an upper bound (a cloud
+        # may have fewer items than prompts_per_cloud)
+        "samples": config["step"] * tc["batch_size"] * tc.get("prompts_per_cloud", 1),
         "llm_layers": tc.get("llm_layers") if config["kind"] == "adllm" else None,
         "backbone": config["model_config"].get("backbone")
         or config["model_config"].get("segmenter", {}).get("backbone"),
@@ -36,18 +43,33 @@ def summarise(run: Path) -> dict:
 
 def to_markdown(runs: list[dict]) -> str:
     lines = [
-        "| run | kind | steps (samples) | backbone | LLM layers | final train loss | val mIoU^i / mIoU^c by step |",
-        "|---|---|---|---|---|---|---|",
+        "| run | kind | steps (items) | wall time | backbone | LLM layers | final train loss | val mIoU^i / mIoU^c by step |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in runs:
         curve = "; ".join(
             f"{s}: {100 * i:.1f}" + (f" / {100 * c:.1f}" if c is not None else "")
             for s, i, c in r["val"]
         )
+        wall = f"{r['wall_s'] / 60:.0f} min" if r.get("wall_s") else ""
         lines.append(
-            f"| {r['run']} | {r['kind']} | {r['step']} ({r['samples']}) | {r['backbone']} | "
+            f"| {r['run']} | {r['kind']} | {r['step']} ({r['samples']}) | {wall} | {r['backbone']} | "
             f"{r['llm_layers'] or ''} | {r['final_loss']:.3f} | {curve} |"
         )
+    sens = [r for r in runs if r.get("overlap")]
+    if sens:
+        lines += [
+            "",
+            "Question sensitivity during training (validation): mean IoU between the masks "
+            "predicted for two affordances of one shape, beside the ground truth's "
+            "(100 = the question is ignored).",
+            "",
+            "| run | predicted / ground-truth overlap by step |",
+            "|---|---|",
+        ]
+        for r in sens:
+            curve = "; ".join(f"{s}: {100 * o:.1f} / {100 * g:.1f}" for s, o, g in r["overlap"])
+            lines.append(f"| {r['run']} | {curve} |")
     return "\n".join(lines)
 
 
