@@ -76,6 +76,8 @@ def model_config(cfg: TrainConfig) -> dict:
             "system_prompt": cfg.system_prompt,
             "affordance_head": cfg.affordance_weight > 0,
             "label_route": cfg.label_route,
+            "aff_norm": True,
+            "point_token_norm": True,
             "llm": {
                 "backend": cfg.llm,
                 "num_layers": cfg.llm_layers or None,
@@ -175,7 +177,12 @@ def _build(cfg: TrainConfig, device: torch.device) -> ModelRuntime:
             raise ValueError(
                 f"init_from {cfg.init_from} is a {info.kind} checkpoint, not a ROPS one"
             )
-        if json.dumps(info.model_config) != json.dumps(model_config(cfg)["segmenter"]):
+        from model.rops import SegmenterConfig
+
+        def seg(d: dict) -> SegmenterConfig:  # JSON first: lists and tuples alike
+            return SegmenterConfig.from_dict(json.loads(json.dumps(d)))
+
+        if seg(info.model_config) != seg(model_config(cfg)["segmenter"]):
             raise ValueError(
                 f"the ROPS checkpoint's segmenter {info.model_config} differs from this run's "
                 f"{model_config(cfg)['segmenter']}"

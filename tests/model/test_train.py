@@ -285,6 +285,20 @@ def test_cli_trains_an_ablation_and_evaluates_it(data, tmp_path) -> None:
     assert len(doc["records"]) == 3
 
 
+def test_a_trained_adllm_has_every_part_of_the_default_architecture(runs) -> None:
+    from model.adllm import AdllmConfig
+
+    model, info = load_checkpoint(runs["iras"])
+    cfg = AdllmConfig.from_dict(info.model_config)
+    defaults = AdllmConfig()
+    for name in ("affordance_head", "label_route", "aff_norm", "point_token_norm"):
+        assert getattr(cfg, name) == getattr(defaults, name), name
+    for name in ("logit_bias", "dense_head", "direct"):
+        assert getattr(cfg.segmenter, name) == getattr(defaults.segmenter, name), name
+    assert isinstance(model.aff_norm, torch.nn.BatchNorm1d)
+    assert isinstance(model.point_norm, torch.nn.LayerNorm)
+
+
 def test_iras_logs_the_affordance_head_and_question_sensitivity(runs) -> None:
     rows = [json.loads(x) for x in (runs["iras"].parent / "metrics.jsonl").read_text().splitlines()]
     assert all("affordance" in r for r in rows if "loss" in r)
@@ -434,5 +448,5 @@ def test_the_papers_configuration_trains_on_the_tiny_model(tmp_path) -> None:
     for layer in layers:
         for proj in ("q_proj", "k_proj", "v_proj", "o_proj"):
             assert hasattr(getattr(layer.self_attn, proj), "lora_A"), proj
-    out = model(torch.rand(1, 2048, 3) * 2 - 1, ["Where do I hold this mug?"])
+    out = model.eval()(torch.rand(1, 2048, 3) * 2 - 1, ["Where do I hold this mug?"])
     assert out.mask_logits.shape == (1, 2048) and out.affordance_logits is None
