@@ -428,23 +428,55 @@ class AffordanceNetShape:
     partial: dict[str, Cloud] = field(default_factory=dict)
 
 
+def _numbers(values: object, dtype: type, where: str, field: str) -> np.ndarray:
+    """``values`` as a numeric array, or a ValueError naming the field."""
+    try:
+        arr = np.asarray(values)
+        if arr.dtype.kind not in "biuf":
+            raise TypeError(arr.dtype)
+        with np.errstate(over="ignore", invalid="ignore"):
+            return arr.astype(dtype)
+    except (TypeError, ValueError) as err:
+        raise ValueError(
+            f"{where}: {field} must be numbers, got {type(values).__name__} ({err}); re-save the "
+            "file with numeric arrays"
+        ) from err
+
+
 def _labels_from_dict(label: dict, n: int, where: str) -> np.ndarray:
     out = np.zeros((n, vocab.NUM_AFFORDANCES), dtype=np.float32)
     for key, values in label.items():
         a = vocab.canonical_affordance(str(key), allow_synonyms=False)
-        arr = np.asarray(values, dtype=np.float32).reshape(-1)
+        arr = _numbers(values, np.float32, where, f"label {key!r}").reshape(-1)
         if arr.shape[0] != n:
             raise ValueError(f"{where}: label {key!r} has {arr.shape[0]} values for {n} points")
+        bad = ~((arr >= 0) & (arr <= 1))  # NaN compares false
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise ValueError(
+                f"{where}: label {key!r} must be a soft label in [0, 1] per point, but "
+                f"{int(bad.sum())} of {n} values are not (point {i}: {arr[i]!r}); fix or rescale "
+                "those values in the file (3D AffordanceNet's labels are in [0, 1])"
+            )
         out[:, vocab.AFFORDANCE_INDEX[a]] = arr
     return out
 
 
-def _labels_from_index(label: np.ndarray, n: int, where: str) -> np.ndarray:
-    idx = np.asarray(label).reshape(-1).astype(np.int64)
-    if idx.shape[0] != n:
-        raise ValueError(f"{where}: {idx.shape[0]} label indices for {n} points")
-    if idx.min() < 0 or idx.max() >= len(OPENAD_CLASSES):
-        raise ValueError(f"{where}: OpenAD label indices must be in 0..{len(OPENAD_CLASSES) - 1}")
+def _labels_from_index(label: object, n: int, where: str) -> np.ndarray:
+    field = "OpenAD label indices ('label' as one class per point)"
+    raw = _numbers(label, np.float64, where, field).reshape(-1)
+    if raw.shape[0] != n:
+        raise ValueError(f"{where}: {raw.shape[0]} OpenAD label indices for {n} points")
+    top = len(OPENAD_CLASSES) - 1
+    bad = ~((raw >= 0) & (raw <= top) & (raw == np.round(raw)))  # NaN compares false
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(
+            f"{where}: OpenAD label indices must be whole numbers in 0..{top} (0 = none, 1 + k = "
+            f"the k-th affordance), but {int(bad.sum())} of {n} are not (point {i}: {raw[i]!r}); "
+            "fix the file's labels rather than letting them be truncated"
+        )
+    idx = raw.astype(np.int64)
     out = np.zeros((n, vocab.NUM_AFFORDANCES), dtype=np.float32)
     has = idx > 0
     out[np.flatnonzero(has), idx[has] - 1] = 1.0
@@ -454,9 +486,19 @@ def _labels_from_index(label: np.ndarray, n: int, where: str) -> np.ndarray:
 def _cloud(entry: object, where: str, up_axis: str = "z") -> Cloud:
     if not isinstance(entry, dict) or "coordinate" not in entry or "label" not in entry:
         raise ValueError(f"{where}: expected a dict with 'coordinate' and 'label'")
-    xyz = np.asarray(entry["coordinate"], dtype=np.float32)
+    xyz = _numbers(entry["coordinate"], np.float32, where, "'coordinate'")
     if xyz.ndim != 2 or xyz.shape[1] != 3:
         raise ValueError(f"{where}: 'coordinate' must be (N, 3), got {xyz.shape}")
+    if len(xyz) == 0:
+        raise ValueError(f"{where}: 'coordinate' has no points; drop this cloud from the file")
+    finite = np.isfinite(xyz).all(axis=1)
+    if not finite.all():
+        i = int(np.flatnonzero(~finite)[0])
+        raise ValueError(
+            f"{where}: 'coordinate' has {int((~finite).sum())} of {len(xyz)} points with NaN or "
+            f"inf (or beyond float32) coordinates (point {i}: {xyz[i].tolist()}); drop or repair "
+            "those points (and their labels) before importing"
+        )
     label = entry["label"]
     labels = (
         _labels_from_dict(label, len(xyz), where)
@@ -476,12 +518,20 @@ def read_pickle(path: str | Path, up_axis: str = FILE_UP_AXIS) -> list[Affordanc
 
     Raises:
         UnsafePickleError: the file asks for non-data objects.
-        ValueError: the structure is not the documented layout, or an unknown up axis.
+        ValueError: the structure is not the documented layout, it holds no
+            shapes, a cloud has no points or non-finite coordinates, a soft
+            label is outside [0, 1], an OpenAD index is not a whole class
+            index, or an unknown up axis.
     """
     check_up_axis(up_axis)
     data = safe_load(path)
     if not isinstance(data, list):
         raise ValueError(f"{path}: expected a list of shape dicts, got {type(data).__name__}")
+    if not data:
+        raise ValueError(
+            f"{path}: holds no shapes (an empty list); pass a 3D AffordanceNet/OpenAD pickle "
+            "with at least one shape dict"
+        )
     shapes = []
     for i, d in enumerate(data):
         where = f"{path}[{i}]"
@@ -489,21 +539,29 @@ def read_pickle(path: str | Path, up_axis: str = FILE_UP_AXIS) -> list[Affordanc
             raise ValueError(
                 f"{where}: expected a dict with 'shape_id', 'semantic class', 'affordance'"
             )
+        shape_id = str(d.get("shape_id", i))
+        where = f"{where} (shape {shape_id!r})"
         cat = vocab.canonical_category(str(d["semantic class"]))
-        affs = tuple(
-            vocab.canonical_affordance(str(a), allow_synonyms=False)
-            for a in d.get("affordance", ())
-        )
+        affordance = d.get("affordance", ())
+        if not isinstance(affordance, list | tuple):
+            raise ValueError(
+                f"{where}: 'affordance' must be a list of file keys (e.g. ['grasp', 'pourable']), "
+                f"got {type(affordance).__name__} {affordance!r:.60}"
+            )
+        affs = tuple(vocab.canonical_affordance(str(a), allow_synonyms=False) for a in affordance)
         full = (
             _cloud(d["full_shape"], f"{where}.full_shape", up_axis) if "full_shape" in d else None
         )
-        partial = {
-            str(k): _cloud(v, f"{where}.partial[{k}]", up_axis)
-            for k, v in dict(d.get("partial", {})).items()
-        }
+        views = d.get("partial", {})
+        if not isinstance(views, dict):
+            raise ValueError(
+                f"{where}: 'partial' must be a dict of view name -> cloud dict, got "
+                f"{type(views).__name__}"
+            )
+        partial = {str(k): _cloud(v, f"{where}.partial[{k}]", up_axis) for k, v in views.items()}
         if full is None and not partial:
             raise ValueError(f"{where}: has neither 'full_shape' nor 'partial'")
-        shapes.append(AffordanceNetShape(str(d.get("shape_id", i)), cat, affs, full, partial))
+        shapes.append(AffordanceNetShape(shape_id, cat, affs, full, partial))
     return shapes
 
 
