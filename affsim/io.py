@@ -1,13 +1,49 @@
-"""Atomic file writes: a crash never leaves a half-written file behind."""
+"""Atomic file writes: a crash never leaves a half-written file behind.
+
+Temporary files and folders are made with ``os.open(..., 0o666)`` and
+``os.mkdir(..., 0o777)`` under fresh random names, so the kernel applies the
+process umask (and a folder's default ACL) as it does for any ``open()``:
+``tempfile.mkstemp``/``mkdtemp`` would make every result private (0600/0700),
+and renaming keeps that mode.  Reading the umask instead (``os.umask(0)`` and
+back) would briefly change it for every thread of the process.
+"""
 
 from __future__ import annotations
 
 import json
 import os
-import tempfile
+import secrets
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+
+_TRIES = 100  # fresh names to try before giving up (a collision is ~2**-64 each)
+_FLAGS = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
+
+
+def _fresh(parent: Path, prefix: str, suffix: str, make) -> Path:
+    for _ in range(_TRIES):
+        candidate = parent / f"{prefix}{secrets.token_hex(8)}{suffix}"
+        try:
+            make(candidate)
+        except FileExistsError:
+            continue
+        return candidate
+    raise FileExistsError(f"no free temporary name {prefix}*{suffix} in {parent}")
+
+
+def make_temp_file(parent: str | Path, prefix: str = ".", suffix: str = ".tmp") -> Path:
+    """Create a new empty file in ``parent`` with the umask's mode (0o666 & ~umask)."""
+    return _fresh(Path(parent), prefix, suffix, lambda p: os.close(os.open(p, _FLAGS, 0o666)))
+
+
+def make_temp_dir(parent: str | Path, prefix: str = ".", suffix: str = "") -> Path:
+    """Create a new empty folder in ``parent`` with the umask's mode (0o777 & ~umask).
+
+    A drop-in for ``Path(tempfile.mkdtemp(prefix=..., dir=parent))`` whose
+    result, renamed into place, is an ordinary folder rather than a private one.
+    """
+    return _fresh(Path(parent), prefix, suffix, lambda p: os.mkdir(p, 0o777))
 
 
 @contextmanager
@@ -15,14 +51,12 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it over ``path`` on success.
 
     The temporary file lives in the same directory, so the final rename is
-    atomic on POSIX.  On an exception the temporary file is removed and
-    ``path`` is left as it was.
+    atomic on POSIX, and has the mode a plain ``open()`` would give.  On an
+    exception the temporary file is removed and ``path`` is left as it was.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    tmp_path = Path(tmp)
+    tmp_path = make_temp_file(path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         yield tmp_path
         os.replace(tmp_path, path)

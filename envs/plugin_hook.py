@@ -67,13 +67,28 @@ def pth_line(path: str) -> str:
 def write_pth(site_packages: str) -> str:
     """Write ``affsim-envs.pth`` into ``site_packages`` (atomically); returns its path."""
     import os
-    import tempfile
+    import secrets
 
     target = os.path.join(site_packages, PTH_NAME)
-    fd, tmp = tempfile.mkstemp(dir=site_packages, prefix=".affsim-envs.", suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        f.write(pth_line(os.path.abspath(__file__)))
-    os.replace(tmp, target)
+    # os.open with 0o666, not tempfile.mkstemp: mkstemp's file is 0600, which in
+    # a shared site-packages no other user could read (site skips it silently)
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
+    for _ in range(100):
+        tmp = os.path.join(site_packages, f".affsim-envs.{secrets.token_hex(8)}.tmp")
+        try:
+            fd = os.open(tmp, flags, 0o666)
+            break
+        except FileExistsError:
+            continue
+    else:
+        raise FileExistsError(f"no free temporary name for {PTH_NAME} in {site_packages}")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(pth_line(os.path.abspath(__file__)))
+        os.replace(tmp, target)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
     return target
 
 
