@@ -11,6 +11,8 @@ pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not instal
 
 from benchmarks.rl import RUNS, RLConfig, run, train
 
+pytestmark = pytest.mark.slow  # PPO end to end: the full suite only
+
 TINY = RLConfig(
     touch_steps=16,
     grasp_steps=256,

@@ -148,6 +148,7 @@ def test_prior_data_default_is_the_recorded_training_data(eval_data, tmp_path) -
     assert references.recorded_training_data(tmp_path / "none") is None
 
 
+@pytest.mark.slow
 def test_task_suite_reports_the_informed_references(eval_data, tmp_path) -> None:
     cfg = tasks.TasksConfig(
         episodes=2,

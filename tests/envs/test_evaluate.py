@@ -61,6 +61,7 @@ def test_bad_config() -> None:
         EvalConfig(episodes=0)
 
 
+@pytest.mark.slow
 def test_workers_run_the_same_episodes(tmp_path: Path) -> None:
     base = {"env": "affsim/Touch-v0", "policy": "oracle", "episodes": 3, "env_kwargs": SMALL}
     one = run(EvalConfig(**base, workers=1, out=str(tmp_path / "1.json")))

@@ -180,6 +180,7 @@ def test_a_scripted_grasp_of_a_knife_handle_succeeds() -> None:
         env.step(np.zeros(5, dtype=np.float32))
 
 
+@pytest.mark.slow
 def test_sync_and_async_vector_envs_agree() -> None:
     def run(mode: str):
         venv = make_vec(ENV_ID, 2, mode, **SMALL, scores="gt")

@@ -20,6 +20,7 @@ def _success(env, policy, seeds) -> float:
     return wins / len(seeds)
 
 
+@pytest.mark.slow
 def test_oracle_beats_random(env_id: str) -> None:
     env = make(env_id, n_cameras=2)
     seeds = range(100, 100 + EPISODES)

@@ -15,6 +15,7 @@ env_checker = pytest.importorskip(
 )
 
 
+@pytest.mark.slow
 def test_sb3_check_env(env_id: str) -> None:
     # SB3 takes no Text observations: the wrapper turns the instruction into codes.
     env = EncodeInstruction(make(env_id))

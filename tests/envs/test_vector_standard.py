@@ -65,7 +65,15 @@ def _run_path(path: str) -> dict:
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-@pytest.mark.parametrize("path", [p for p in PATHS if p != "foreign-context"])
+# SB3's make_vec_env path costs ~14 s (it imports torch in each worker): full suite only.
+@pytest.mark.parametrize(
+    "path",
+    [
+        pytest.param(p, marks=pytest.mark.slow if p == "sb3-make_vec_env" else ())
+        for p in PATHS
+        if p != "foreign-context"
+    ],
+)
 def test_vector_path_after_a_parent_render(path: str) -> None:
     if path.startswith("sb3"):
         pytest.importorskip("stable_baselines3")

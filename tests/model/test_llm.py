@@ -438,6 +438,7 @@ def test_build_atomically_removes_stale_temp_folders(tmp_path: Path) -> None:
     assert not stale.exists() and fresh.exists() and (final / "ok").exists()
 
 
+@pytest.mark.slow
 def test_tiny_backend_converts_the_tokenizer_once(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
 ) -> None:
@@ -474,6 +475,7 @@ def test_cache_root_default_and_missing_wheel(monkeypatch: pytest.MonkeyPatch) -
 # ---------------------------------------------------------------------- real SmolLM2
 
 
+@pytest.mark.slow
 def test_real_smollm2_answers_and_its_cache_is_reused(monkeypatch: pytest.MonkeyPatch) -> None:
     """The real model (default cache; the first run converts the GGUF, ~25 s)."""
     bundle = load_llm(LlmConfig())

@@ -17,6 +17,12 @@ N_POINTS = 2048
 # A region must cover at least this share of the visible surface, and at most
 # this share (a region that is the whole object tells a model nothing).
 MIN_SHARE, MAX_SHARE = 0.005, 0.985
+# The fast tier (`make test-fast`) sweeps three families; `make test` all 23.
+FAST_CATEGORIES = ("Mug", "Knife", "Chair")
+ALL_CATEGORIES = [
+    pytest.param(c, marks=() if c in FAST_CATEGORIES else pytest.mark.slow)
+    for c in vocab.CATEGORIES
+]
 
 
 @cache
@@ -29,7 +35,7 @@ def sampled(category: str, seed: int):
     return built(category, seed).sample_points(N_POINTS, np.random.default_rng(seed))
 
 
-@pytest.mark.parametrize("category", vocab.CATEGORIES)
+@pytest.mark.parametrize("category", ALL_CATEGORIES)
 def test_objects_are_valid_and_real_sized(category: str) -> None:
     fam = family(category)
     lo, hi = fam.size_range
@@ -53,7 +59,7 @@ def test_objects_are_valid_and_real_sized(category: str) -> None:
         assert np.allclose(obj.bounds[:, :2].sum(axis=0), 0.0, atol=1e-9), "centred in x, y"
 
 
-@pytest.mark.parametrize("category", vocab.CATEGORIES)
+@pytest.mark.parametrize("category", ALL_CATEGORIES)
 def test_mass_properties_are_physical(category: str) -> None:
     for seed in SEEDS[:5]:
         obj = built(category, seed)
@@ -67,7 +73,7 @@ def test_mass_properties_are_physical(category: str) -> None:
         assert eig[0] + eig[1] >= eig[2] * (1 - 1e-6)
 
 
-@pytest.mark.parametrize("category", vocab.CATEGORIES)
+@pytest.mark.parametrize("category", ALL_CATEGORIES)
 def test_every_listed_affordance_has_a_plausible_region(category: str) -> None:
     expected = vocab.category_affordances(category)
     for seed in SEEDS:
@@ -84,7 +90,7 @@ def test_every_listed_affordance_has_a_plausible_region(category: str) -> None:
         assert not sample.labels[:, others].any()
 
 
-@pytest.mark.parametrize("category", vocab.CATEGORIES)
+@pytest.mark.parametrize("category", ALL_CATEGORIES)
 def test_labels_agree_with_parts(category: str) -> None:
     obj = built(category, 0)
     sample = sampled(category, 0)
@@ -100,7 +106,7 @@ def test_labels_agree_with_parts(category: str) -> None:
             assert dist.max() < 1e-5, (part.name, dist.max())
 
 
-@pytest.mark.parametrize("category", vocab.CATEGORIES)
+@pytest.mark.parametrize("category", ALL_CATEGORIES)
 def test_seeds_give_meaningful_variation(category: str) -> None:
     fam = family(category)
     objs = [built(category, s) for s in SEEDS]
@@ -124,7 +130,7 @@ def test_seeds_give_meaningful_variation(category: str) -> None:
     assert len(sizes) >= 10
 
 
-@pytest.mark.parametrize("category", vocab.CATEGORIES)
+@pytest.mark.parametrize("category", ALL_CATEGORIES)
 def test_convex_pieces_follow_the_visual_mesh(category: str) -> None:
     for seed in (0, 7):
         fid = collision_fidelity(built(category, seed), n=800)
@@ -151,7 +157,9 @@ def test_soft_labels_fall_off_outside_regions() -> None:
     col = vocab.affordance_index("grasp")
     hard, soft = s.labels[:, col], s.soft_labels[:, col]
     assert np.all(soft[hard] == 1.0)
-    assert np.all((soft[~hard] >= 0) & (soft[~hard] < 0.5)), "binarising at 0.5 gives the hard region"
+    assert np.all((soft[~hard] >= 0) & (soft[~hard] < 0.5)), (
+        "binarising at 0.5 gives the hard region"
+    )
     # a Gaussian of the distance to the nearest handle point, sigma = 2% of the diagonal
     d = np.linalg.norm(s.xyz[~hard][:, None] - s.xyz[hard][None], axis=2).min(axis=1)
     sigma = 0.02 * np.linalg.norm(obj.extents)
