@@ -19,16 +19,17 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import torch
-from safetensors.torch import load_file, save_file
+from safetensors.torch import load_file
+from safetensors.torch import save as safetensors_bytes
 from torch import nn
 
 from affsim import vocab
 from affsim.instructions import ANSWER
+from affsim.io import make_temp_dir
 from model.state import check_state
 
 FORMAT = "affsim-checkpoint-v1"
@@ -82,6 +83,12 @@ def load_model_state(model: nn.Module, state: dict[str, torch.Tensor], *, what: 
     model.load_state_dict(state, strict=True)
 
 
+def _write_weights(state: dict[str, torch.Tensor], path: Path) -> None:
+    # safetensors' save_file makes its file 0600 whatever the umask; an ordinary
+    # open() gives the user's mode, so a released checkpoint is readable by others.
+    path.write_bytes(safetensors_bytes(state))
+
+
 def save_checkpoint(
     path: str | Path,
     model: nn.Module,
@@ -109,9 +116,9 @@ def save_checkpoint(
         if dtype is not None and v.is_floating_point():
             v = v.to(dtype)
         state[k] = v.contiguous()
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
+    tmp = make_temp_dir(path.parent, prefix=f".{path.name}.")
     try:
-        save_file(state, str(tmp / "model.safetensors"))
+        _write_weights(state, tmp / "model.safetensors")
         if train_state is not None:
             torch.save(train_state, tmp / "train_state.pt")
         config = {
@@ -219,9 +226,9 @@ def release_checkpoint(
     config = json.loads((src / "config.json").read_text())
     config["released_from"] = str(src)
     dst.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{dst.name}.", dir=dst.parent))
+    tmp = make_temp_dir(dst.parent, prefix=f".{dst.name}.")
     try:
-        save_file(state, str(tmp / "model.safetensors"))
+        _write_weights(state, tmp / "model.safetensors")
         (tmp / "config.json").write_text(json.dumps(config, indent=2) + "\n")
         if dst.exists():
             shutil.rmtree(dst)

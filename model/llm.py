@@ -59,7 +59,6 @@ import inspect
 import logging
 import os
 import shutil
-import tempfile
 import time
 import warnings
 from collections.abc import Callable, Mapping
@@ -69,6 +68,8 @@ from typing import Any
 
 import torch
 from torch import nn
+
+from affsim.io import make_temp_dir
 
 logger = logging.getLogger(__name__)
 
@@ -277,10 +278,9 @@ def build_atomically(final: Path, build: Callable[[Path], None]) -> Path:
         return final
     final.parent.mkdir(parents=True, exist_ok=True)
     _remove_stale_temps(final)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.tmp-", dir=final.parent))
+    tmp = make_temp_dir(final.parent, prefix=f".{final.name}.tmp-")
     try:
         build(tmp)
-        os.chmod(tmp, 0o755)  # mkdtemp makes it private; the cache is an ordinary folder
         try:
             os.rename(tmp, final)
         except OSError:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+import stat
 from pathlib import Path
 
 import numpy as np
@@ -168,3 +170,27 @@ def test_corrupt_checkpoints(checkpoint: Path) -> None:
     weights.write_bytes(weights.read_bytes()[:100])
     with pytest.raises(ValueError, match="corrupt or truncated"):
         AffordancePredictor.from_checkpoint(checkpoint)
+
+
+def test_checkpoint_folders_and_files_follow_the_umask(tmp_path: Path) -> None:
+    # mkdtemp's private 0700 used to survive the rename: other users could not read a release.
+    from model.checkpoint import release_checkpoint
+
+    cfg = BaselineConfig(kind="openad", backbone="dgcnn", backbone_overrides={"k": 4}).to_dict()
+    old = os.umask(0o022)
+    try:
+        src = save_checkpoint(
+            tmp_path / "run",
+            build_model("openad", cfg),
+            kind="openad",
+            model_config=cfg,
+            train_config={},
+            step=1,
+        )
+        dst = release_checkpoint(src, tmp_path / "release")
+    finally:
+        os.umask(old)
+    for folder in (src, dst):
+        assert stat.S_IMODE(folder.stat().st_mode) == 0o755, folder
+        for f in folder.iterdir():
+            assert stat.S_IMODE(f.stat().st_mode) == 0o644, f
