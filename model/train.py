@@ -14,7 +14,9 @@ resumed run continues exactly as an uninterrupted one would.
 from __future__ import annotations
 
 import json
+import logging
 import math
+import shutil
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -48,10 +50,13 @@ from model.runtime import TEXT_KINDS, LossWeights, ModelRuntime
 from model.state import load_parts_state_dict
 from model.train_config import TrainConfig
 
+logger = logging.getLogger(__name__)
+
 CHECKPOINT = "checkpoint"
 METRICS = "metrics.jsonl"
 # Fields that may differ between a run and its resumption.
-RESUMABLE_CHANGES = ("steps", "eval_every", "save_every", "log_every", "device", "threads")
+# "out": a run folder that was moved (or copied) resumes where it now is.
+RESUMABLE_CHANGES = ("steps", "eval_every", "save_every", "log_every", "device", "threads", "out")
 
 
 @dataclass(frozen=True)
@@ -325,6 +330,35 @@ def _check_resumable(cfg: TrainConfig, saved: dict) -> None:
         )
 
 
+def _guard_run_folder(out: Path, ckpt: Path) -> None:
+    """Refuse to start over on top of a damaged run; drop saves cut off by a kill.
+
+    A checkpoint folder without ``config.json``, or a log without any
+    checkpoint, is a run whose state was lost: starting at step 0 would
+    overwrite its weights and log, so this asks the user to decide.
+    """
+    old = ckpt.with_name(f".{ckpt.name}.old")
+    for tmp in out.glob(f".{ckpt.name}.*"):
+        # save_checkpoint's temporary siblings; a kill mid-save leaves them.
+        if tmp.is_dir() and tmp != old:
+            logger.info("removing %s, a checkpoint save that did not finish", tmp)
+            shutil.rmtree(tmp, ignore_errors=True)
+    has_config = (ckpt / "config.json").exists() or (old / "config.json").exists()
+    if ckpt.exists() and not has_config and any(ckpt.iterdir()):
+        raise ValueError(
+            f"{ckpt} holds files but no config.json: the run's state is damaged, and starting "
+            "again would overwrite its weights. Restore config.json to resume, or delete "
+            f"{ckpt} and {out / METRICS} to start over, or choose another --out"
+        )
+    log = out / METRICS
+    if not has_config and log.exists() and log.read_text().strip():
+        raise ValueError(
+            f"{log} records a run but {ckpt} is missing: starting again would overwrite the "
+            f"log. Restore the checkpoint to resume, or delete {log} to start over, or choose "
+            "another --out"
+        )
+
+
 def run_train(
     cfg: TrainConfig, *, progress: bool = True, stop_after: int | None = None
 ) -> TrainResult:
@@ -344,6 +378,7 @@ def run_train(
     device = torch.device(cfg.device)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
+    _guard_run_folder(out, out / CHECKPOINT)  # before the slow set-up
     train, val = _datasets(cfg)
     runtime = _build(cfg, device)
     weights = None

@@ -97,6 +97,37 @@ def test_resume_continues_exactly(runs, data, tmp_path) -> None:
         run_train(TrainConfig(out=str(tmp_path / "b"), **{**base, "lr": 1e-2}), progress=False)
 
 
+def test_a_damaged_run_is_refused_a_moved_one_resumes(runs, tmp_path) -> None:
+    import shutil
+
+    base = {**runs["base"], "init_from": str(runs["rops"])}
+    first = run_train(TrainConfig(out=str(tmp_path / "a"), **base), progress=False, stop_after=3)
+    # A save cut off by a kill leaves a temporary sibling; the next run drops it.
+    (tmp_path / "a" / ".checkpoint.k1ll3d").mkdir()
+    # Moved: the folder's new place resumes (the recorded out differs) and
+    # ends as the uninterrupted run does.
+    shutil.move(tmp_path / "a", tmp_path / "moved")
+    resumed = run_train(TrainConfig(out=str(tmp_path / "moved"), **base), progress=False)
+    assert read_info(resumed.checkpoint).step == 4
+    assert not (tmp_path / "moved" / ".checkpoint.k1ll3d").exists()
+    a = load_file(str(runs["iras"] / "model.safetensors"))
+    b = load_file(str(resumed.checkpoint / "model.safetensors"))
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    # config.json lost: refuse rather than restart at step 0 over the weights.
+    (resumed.checkpoint / "config.json").unlink()
+    weights = (resumed.checkpoint / "model.safetensors").read_bytes()
+    with pytest.raises(ValueError, match=r"no config\.json.*Restore config\.json"):
+        run_train(TrainConfig(out=str(tmp_path / "moved"), **base), progress=False)
+    assert (resumed.checkpoint / "model.safetensors").read_bytes() == weights
+    # The whole checkpoint lost but the log kept: refuse too.
+    shutil.rmtree(resumed.checkpoint)
+    log = (tmp_path / "moved" / "metrics.jsonl").read_text()
+    with pytest.raises(ValueError, match=r"records a run but .* is missing"):
+        run_train(TrainConfig(out=str(tmp_path / "moved"), **base), progress=False)
+    assert (tmp_path / "moved" / "metrics.jsonl").read_text() == log
+    assert first.step == 3
+
+
 @pytest.mark.parametrize("kind", ["openad", "closed_set"])
 def test_baselines_train_and_predict(kind, data, tmp_path) -> None:
     cfg = TrainConfig(
