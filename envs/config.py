@@ -18,6 +18,7 @@ from types import MappingProxyType
 from typing import Any
 
 from affsim import vocab
+from affsim.checks import check_float
 from affsim.instructions import INSTRUCTION_SPLITS, STYLES
 from affsim.sim.scene import MAX_CAMERAS
 from affsim.sim.sensors import SAMPLERS, CameraConfig
@@ -26,6 +27,7 @@ TASKS = ("touch", "grasp")
 SPLITS = ("train", "val", "test")
 SPLIT_OFFSETS = MappingProxyType({"train": 0, "val": 1_000_000, "test": 2_000_000})
 MAX_OBJECTS_PER_SPLIT = 1_000_000  # keeps the seed ranges of the splits disjoint
+MAX_TOUCH_DISTANCE = 0.5  # m: the most touch_standoff and touch_reach may each be
 
 # Touch: every (category, affordance) pair 3D AffordanceNet annotates.
 TOUCH_PAIRS: MappingProxyType[str, tuple[str, ...]] = vocab.CATEGORY_AFFORDANCES
@@ -140,9 +142,14 @@ class EnvConfig:
             raise ValueError(f"elevation must be [low, high] degrees, got {self.elevation!r}")
         if self.placement_range < 0:
             raise ValueError(f"placement_range must be >= 0, got {self.placement_range!r}")
-        if not (self.touch_standoff > 0 and self.touch_reach > 0):
-            raise ValueError(
-                f"touch_standoff and touch_reach must be positive, got {self.touch_standoff!r}, {self.touch_reach!r}"
+        # The probe sweeps standoff + reach in 2 mm steps (about 0.6 s per metre): the
+        # bound keeps a step under a second and is still far more than any object needs.
+        for name in ("touch_standoff", "touch_reach"):
+            set_(
+                name,
+                check_float(
+                    name, getattr(self, name), 0.0, MAX_TOUCH_DISTANCE, low_open=True, unit="m"
+                ),
             )
         if self.max_cached_scenes < 1:
             raise ValueError(f"max_cached_scenes must be >= 1, got {self.max_cached_scenes!r}")

@@ -14,6 +14,7 @@ from gymnasium.vector import AutoresetMode
 from scipy.spatial import cKDTree
 
 from affsim import vocab
+from affsim.checks import check_float
 from affsim.sim.grasp_pose import GripperSpec, pose_from_approach_yaw
 from affsim.sim.gripper import mat_to_quat
 from affsim.sim.primitives import (
@@ -37,6 +38,25 @@ SCORE_MODES = ("none", "gt", "predictor")
 TERMS = ("reach", "contact_in_region", "lift", "success")
 GRIPPER_KEYS = ("gripper_position", "gripper_approach", "gripper_closing_axis", "gripper_opening")
 _GRASP = GraspConfig()  # Grasp-v0's primitive: its lift and hold thresholds are the defaults here
+# ControlConfig's numbers: (low, high, low open?, unit); all must be finite.  The
+# upper bounds are far past any useful setting, below the ones that break the
+# episode (a hand that jumps through the object, a target that never lifts).
+_CONTROL_BOUNDS: dict[str, tuple[float, float | None, bool, str]] = {
+    "control_hz": (0.5, 100.0, False, "Hz"),
+    "max_translation": (0.0, 0.2, True, "m"),
+    "max_rotation": (0.0, math.pi, True, "rad"),
+    "max_lead": (0.0, 0.2, True, "m"),
+    "start_height": (0.0, 0.5, False, "m"),
+    "start_jitter": (0.0, 0.5, False, "m"),
+    "min_lift": (0.0, 0.5, True, "m"),
+    "hold_time": (0.0, 10.0, False, "s"),
+    "lift_target": (0.0, 0.5, True, "m"),
+    "reach_scale": (0.0, 1.0, True, "m"),
+    "reach_weight": (0.0, None, False, ""),
+    "contact_weight": (0.0, None, False, ""),
+    "lift_weight": (0.0, None, False, ""),
+    "success_bonus": (0.0, None, False, ""),
+}
 
 
 @dataclass(frozen=True)
@@ -69,25 +89,9 @@ class ControlConfig:
     def __post_init__(self) -> None:
         if self.scores not in SCORE_MODES:
             raise ValueError(f"scores must be one of {SCORE_MODES}, got {self.scores!r}")
-        if not 0.5 <= self.control_hz <= 100.0:
-            raise ValueError(f"control_hz must be in 0.5..100, got {self.control_hz!r}")
-        positive = (
-            "max_translation",
-            "max_rotation",
-            "max_lead",
-            "min_lift",
-            "lift_target",
-            "reach_scale",
-        )
-        for name in positive:
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
-        for name in ("start_height", "start_jitter", "hold_time", "success_bonus"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
-        for name in ("reach_weight", "contact_weight", "lift_weight"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+        for name, (low, high, low_open, unit) in _CONTROL_BOUNDS.items():
+            value = check_float(name, getattr(self, name), low, high, low_open=low_open, unit=unit)
+            object.__setattr__(self, name, value)
 
 
 @dataclass

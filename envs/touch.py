@@ -59,8 +59,9 @@ class TouchEnv(AffordanceEnv):
     bounding box grown by 25% plus 3 cm per side, :class:`envs.actions.Workspace`);
     ``direction`` points into the surface and is normalised (zero: straight
     down).  The probe starts ``touch_standoff`` before the point and sweeps at
-    most ``touch_standoff + touch_reach``.  Use :meth:`encode_action` and
-    :meth:`decode_action` to convert from and to world coordinates.
+    most ``touch_standoff + touch_reach`` (each in (0, 0.5] m).  Use
+    :meth:`encode_action` and :meth:`decode_action` to convert from and to
+    world coordinates.
 
     ## Reward and Success
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from affsim.checks import check_float
 from affsim.sim.grasp_pose import GraspPose
 from affsim.sim.gripper import mat_to_quat
 from affsim.sim.scene import Scene
@@ -279,7 +280,11 @@ def touch(
 
     The sweep is kinematic (the object does not move while the probe
     approaches); the first contact is located to 0.1 mm by bisection.
+    ``max_distance`` and ``step`` must be finite and positive: an infinite
+    sweep would never end.
     """
+    max_distance = check_float("max_distance", max_distance, 0.0, low_open=True, unit="m")
+    step = check_float("step", step, 0.0, low_open=True, unit="m")
     m, d = scene.model, scene.data
     u = np.asarray(direction, dtype=float)
     u = u / np.linalg.norm(u)
