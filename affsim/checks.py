@@ -36,11 +36,13 @@ def check_float(
     low_open: bool = False,
     high_open: bool = False,
     unit: str = "",
+    why: str = "",
 ) -> float:
     """``value`` as a finite float with ``low <= value <= high`` (``<`` where open).
 
     ``high=None``: no upper bound (the value must still be finite).  ``unit``
-    is quoted after the range ("m", "s", "degrees").
+    is quoted after the range ("m", "s", "degrees"); ``why``, if given, ends
+    the message (where the bound comes from).
     """
     rng = f"{low} {'<' if low_open else '<='} {name}"
     if high is not None:
@@ -53,7 +55,7 @@ def check_float(
     if high is not None:
         ok = ok and (v < high if high_open else v <= high)
     if not ok:
-        raise ValueError(f"{name} must be {accepted}, got {value!r}")
+        raise ValueError(f"{name} must be {accepted}, got {value!r}{': ' + why if why else ''}")
     return v
 
 

@@ -20,13 +20,20 @@ from typing import Any
 from affsim import vocab
 from affsim.checks import check_float
 from affsim.instructions import INSTRUCTION_SPLITS, STYLES
-from affsim.sim.scene import MAX_CAMERAS
+from affsim.sim.scene import MAX_CAMERAS, SceneConfig
 from affsim.sim.sensors import SAMPLERS, CameraConfig
 
 TASKS = ("touch", "grasp")
 SPLITS = ("train", "val", "test")
 SPLIT_OFFSETS = MappingProxyType({"train": 0, "val": 1_000_000, "test": 2_000_000})
 MAX_OBJECTS_PER_SPLIT = 1_000_000  # keeps the seed ranges of the splits disjoint
+TABLE_HALF_EXTENT = SceneConfig().table_size / 2  # m: the envs' table is [-h, h]^2
+# m: how far the largest procedural objects reach from their origin in x or y (a
+# Bed, 1.1 m; a Table 0.84 m, the others under 0.6 m).
+OBJECT_REACH = 1.1
+# m: the object's origin is drawn in [-r, r]^2; past this the largest objects hang
+# off the table (at 5 m every object falls off it, while info still says z = 0).
+MAX_PLACEMENT_RANGE = round(TABLE_HALF_EXTENT - OBJECT_REACH, 6)
 MAX_TOUCH_DISTANCE = 0.5  # m: the most touch_standoff and touch_reach may each be
 
 # Touch: every (category, affordance) pair 3D AffordanceNet annotates.
@@ -82,7 +89,8 @@ class EnvConfig:
     depth_noise: float = 0.0  # std of Gaussian depth noise, m
     dropout: float = 0.0  # fraction of object pixels dropped at random
     sampler: str = "voxel"  # point resampling: "voxel", "fps" or "random"
-    placement_range: float = 0.05  # m: the object's origin is drawn in [-r, r]^2 on the table
+    # m: the object's origin is drawn in [-r, r]^2 on the table (0..MAX_PLACEMENT_RANGE)
+    placement_range: float = 0.05
     observe_rgb: bool = False  # add "rgb" (H, W, 3) uint8 from the first sensor camera
     observe_depth: bool = False  # add "depth" (H, W) float32 metres from the first sensor camera
     observe_normals: bool = (
@@ -140,8 +148,18 @@ class EnvConfig:
         set_("elevation", tuple(float(e) for e in self.elevation))
         if len(self.elevation) != 2:
             raise ValueError(f"elevation must be [low, high] degrees, got {self.elevation!r}")
-        if self.placement_range < 0:
-            raise ValueError(f"placement_range must be >= 0, got {self.placement_range!r}")
+        set_(
+            "placement_range",
+            check_float(
+                "placement_range",
+                self.placement_range,
+                0.0,
+                MAX_PLACEMENT_RANGE,
+                unit="m",
+                why=f"the table's half-extent is {TABLE_HALF_EXTENT} m and the largest objects "
+                f"reach {OBJECT_REACH} m from their origin",
+            ),
+        )
         # The probe sweeps standoff + reach in 2 mm steps (about 0.6 s per metre): the
         # bound keeps a step under a second and is still far more than any object needs.
         for name in ("touch_standoff", "touch_reach"):

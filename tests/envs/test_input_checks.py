@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import gymnasium as gym
+import numpy as np
 import pytest
 
 import envs  # noqa: F401  (registers the ids)
@@ -61,3 +62,21 @@ def test_touch_primitive_refuses_an_endless_sweep() -> None:
             touch(None, [0, 0, 0], [0, 0, -1], max_distance=bad)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="step"):
         touch(None, [0, 0, 0], [0, 0, -1], step=0.0)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("env_id", ALL_IDS)
+@pytest.mark.parametrize("value", [5.0, 0.41, math.nan, math.inf, -0.01])
+def test_placement_range_stays_on_the_table(env_id: str, value: float) -> None:
+    # At 5 m the object fell off the table; NaN was a numpy OverflowError at reset.
+    with pytest.raises(ValueError, match=r"placement_range .*<= 0\.4 m.*half-extent is 1\.5 m"):
+        gym.make(env_id, placement_range=value)
+
+
+def test_the_widest_placement_keeps_the_object_on_the_table() -> None:
+    env = gym.make(
+        "affsim/Grasp-v0", categories=["Mug"], n_points=256, n_cameras=1, placement_range=0.4
+    ).unwrapped
+    _, info = env.reset(seed=3)
+    pos, _ = env.scene.object_pose()
+    assert abs(pos[2]) < 0.01 and np.allclose(pos[:2], info["object_position"][:2], atol=0.01)
+    assert np.all(np.abs(info["object_position"][:2]) <= 0.4)
