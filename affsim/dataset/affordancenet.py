@@ -6,6 +6,11 @@
      "full_shape": {"coordinate": (N, 3), "label": {file_key: (N,) float}},
      "partial": {view_name: {"coordinate": (N, 3), "label": {file_key: (N,) float}}}}
 
+:func:`write_pickle` lists all 18 file keys (:data:`FILE_AFFORDANCES`, vocab
+order) in every shape's ``affordance`` and ``label``, zeros where the shape has
+none, as the released files do: 3D AffordanceNet's own dataset class reads the
+first shape's list and indexes every shape's labels with it.
+
 (the real release keeps full shapes and partial views in separate files; a
 dict may hold either key or both).  OpenAD's variant stores one class index
 per point instead of the label dict: ``label`` is (N,) int with 0 = none and
@@ -565,13 +570,16 @@ def read_pickle(path: str | Path, up_axis: str = FILE_UP_AXIS) -> list[Affordanc
     return shapes
 
 
-def _encode(cloud: Cloud, layout: str, affordances: tuple[str, ...], up_axis: str) -> dict:
+# Every shape lists all 18 file keys in this order, as the real files do: 3D
+# AffordanceNet's dataset class takes the first shape's "affordance" list and
+# indexes ``label[key]`` with it for every shape (zeros where a shape has none).
+FILE_AFFORDANCES: tuple[str, ...] = tuple(vocab.CANONICAL_TO_FILE_KEY[a] for a in vocab.AFFORDANCES)
+
+
+def _encode(cloud: Cloud, layout: str, up_axis: str) -> dict:
     if layout == "affordancenet":
         label = {
-            vocab.CANONICAL_TO_FILE_KEY[a]: cloud.labels[:, vocab.AFFORDANCE_INDEX[a]].astype(
-                np.float32
-            )
-            for a in affordances
+            key: cloud.labels[:, i].astype(np.float32) for i, key in enumerate(FILE_AFFORDANCES)
         }
     else:
         # one class per point: the first affordance (vocab order) above 0.5
@@ -590,7 +598,9 @@ def write_pickle(
     """Write shapes in 3D AffordanceNet's (or OpenAD's) pickle layout, atomically.
 
     Args:
-        shapes: clouds in affsim's frame (z up).
+        shapes: clouds in affsim's frame (z up); every shape is written with
+            all 18 affordance keys (:data:`FILE_AFFORDANCES`), whatever its
+            ``affordances``.
         path: the pickle to write.
         layout: "affordancenet" or "openad".
         up_axis: the file's up axis ("y", as 3D AffordanceNet's files): the
@@ -604,14 +614,12 @@ def write_pickle(
         d: dict = {
             "shape_id": s.shape_id,
             "semantic class": s.category,
-            "affordance": [vocab.CANONICAL_TO_FILE_KEY[a] for a in s.affordances],
+            "affordance": list(FILE_AFFORDANCES),
         }
         if s.full is not None:
-            d["full_shape"] = _encode(s.full, layout, s.affordances, up_axis)
+            d["full_shape"] = _encode(s.full, layout, up_axis)
         if s.partial:
-            d["partial"] = {
-                k: _encode(c, layout, s.affordances, up_axis) for k, c in s.partial.items()
-            }
+            d["partial"] = {k: _encode(c, layout, up_axis) for k, c in s.partial.items()}
         out.append(d)
     path = Path(path)
     with atomic_path(path) as tmp:

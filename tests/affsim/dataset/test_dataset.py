@@ -235,3 +235,42 @@ def test_up_rotations_match_the_mesh_importers() -> None:
         assert np.isclose(np.linalg.det(r), 1.0) and np.allclose(r @ r.T, np.eye(3))
         assert np.array_equal(an.from_z_up(an.to_z_up(pts, axis), axis), pts)
     assert np.array_equal(an.to_z_up(pts, "x")[:, 2], pts[:, 0])
+
+
+# 3D AffordanceNet's affordance list (its dataset class's order and spelling).
+AFFORDANCENET_KEYS = [
+    "grasp", "contain", "lift", "openable", "layable", "sittable", "support", "wrap_grasp",
+    "pourable", "move", "displaY", "pushable", "pull", "listen", "wear", "press", "cut", "stab",
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("partial", [False, True])
+def test_export_loads_with_affordancenets_access_pattern(
+    dataset: Path, tmp_path: Path, partial: bool
+) -> None:
+    # What 3D AffordanceNet's AffordNetDataset does: a plain pickle.load, the first
+    # shape's "affordance" list for all shapes, then labels[aff] for each of them.
+    pkl = export_split(dataset, "train", tmp_path / "train.pkl")
+    with open(pkl, "rb") as f:
+        temp_data = pickle.load(f)
+    all_data = []
+    for info in temp_data:
+        clouds = info["partial"].values() if partial else [info["full_shape"]]
+        all_data += [{"affordance": info["affordance"], "data_info": c} for c in clouds]
+    affordance = all_data[0]["affordance"]
+    assert affordance == AFFORDANCENET_KEYS
+    assert {info["semantic class"] for info in temp_data} == set(CATS)  # different label sets
+    for item in all_data:
+        assert item["affordance"] == AFFORDANCENET_KEYS
+        model_data = item["data_info"]["coordinate"].astype(np.float32)
+        labels = item["data_info"]["label"]
+        for aff in affordance:
+            temp = labels[aff].astype(np.float32).reshape(-1, 1)
+            model_data = np.concatenate((model_data, temp), axis=1)
+        assert model_data.shape == (len(labels["grasp"]), 3 + 18)
+    # zeros where a shape has none: a knife holds nothing, a mug cuts nothing
+    knife = next(d for d in temp_data if d["semantic class"] == "Knife")
+    mug = next(d for d in temp_data if d["semantic class"] == "Mug")
+    assert not knife["full_shape"]["label"]["contain"].any()
+    assert not mug["full_shape"]["label"]["cut"].any()
+    assert mug["full_shape"]["label"]["contain"].any()
