@@ -78,13 +78,28 @@ def unit(v: np.ndarray, default: np.ndarray = DOWN) -> np.ndarray:
     return v / n
 
 
-def _check(action: np.ndarray, dim: int) -> np.ndarray:
-    a = np.asarray(action, dtype=np.float64).reshape(-1)
-    if a.shape != (dim,):
-        raise ValueError(f"action must have {dim} values, got shape {np.shape(action)}")
+def check_action(action: object, shape: tuple[int, ...]) -> np.ndarray:
+    """``action`` as a float64 array of exactly ``shape`` with finite values (not clipped).
+
+    Exactly: a (2, 3) array holds 6 values but is not a (6,) action, and
+    reshaping it would hide a caller's batching or layout mistake.
+    """
+    shape = tuple(shape)
+    n = int(np.prod(shape))
+    accepted = f"exactly the action space's shape {shape} ({n} values)"
+    try:
+        a = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(f"action must be numbers with {accepted}, got {action!r}") from None
+    if a.shape != shape:
+        raise ValueError(f"action must have {accepted}, got shape {a.shape}: {action!r}")
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"action must be finite, got {a}")
-    return np.clip(a, -1.0, 1.0)
+        raise ValueError(f"action must be finite values in [-1, 1], got {a}")
+    return a
+
+
+def _check(action: np.ndarray, dim: int) -> np.ndarray:
+    return np.clip(check_action(action, (dim,)), -1.0, 1.0)
 
 
 def encode_touch(point: np.ndarray, direction: np.ndarray, workspace: Workspace) -> np.ndarray:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import string
 from collections import OrderedDict
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -27,12 +28,13 @@ from gymnasium.vector import AutoresetMode
 from scipy.spatial import cKDTree
 
 from affsim import instructions, vocab
+from affsim.checks import check_int
 from affsim.objects import LabeledObject, make_object
 from affsim.sim.gl import RendererSlot
 from affsim.sim.scene import Scene, SceneConfig
 from affsim.sim.sensors import PointCloud, PointCloudSensor
 from envs import render as draw
-from envs.actions import Workspace
+from envs.actions import Workspace, check_action
 from envs.config import EnvConfig
 from envs.registration import InstructionText, warn_if_next_step
 
@@ -148,7 +150,11 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
 
     def _draw_episode(self, rng: np.random.Generator, options: dict[str, Any]):
         """(category, affordance, object index, question): drawn, then overridden by options."""
-        unknown = sorted(set(options) - set(RESET_OPTIONS))
+        if not isinstance(options, Mapping):
+            raise TypeError(
+                f"reset options must be a dict with keys among {', '.join(RESET_OPTIONS)}, got {options!r}"
+            )
+        unknown = sorted(set(options) - set(RESET_OPTIONS), key=repr)
         if unknown:
             raise ValueError(f"unknown reset options {unknown}; valid: {', '.join(RESET_OPTIONS)}")
         # Always the same draws in the same order, whatever the options, so an
@@ -157,32 +163,30 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
         k = int(rng.integers(self.config.objects_per_split))
         category = self._categories[int(u_cat * len(self._categories))]
         if "category" in options:
-            category = vocab.canonical_category(options["category"])
-            if category not in self._affordances:
-                raise ValueError(
-                    f"category {category!r} is not in this env's pairs; valid: {', '.join(self._categories)}"
-                )
+            category = _option_name("category", options["category"], self._categories)
         affs = self._affordances[category]
         affordance = affs[int(u_aff * len(affs))]
         if "affordance" in options:
-            affordance = vocab.canonical_affordance(options["affordance"], allow_synonyms=False)
-            if affordance not in affs:
-                raise ValueError(
-                    f"affordance {affordance!r} is not in this env's pairs for {category}; valid: {', '.join(affs)}"
-                )
+            affordance = _option_name("affordance", options["affordance"], affs, category)
         if "object_index" in options:
-            k = int(options["object_index"])
+            k = check_int(
+                "reset option 'object_index'",
+                options["object_index"],
+                0,
+                self.config.objects_per_split - 1,
+            )
         seed = self.config.object_seed(k)
         pool = instructions.instructions(
             category, affordance, self.config.instruction_split, self.config.style
         )
         question = instructions.choose(pool, rng)
         if "question" in options:
-            question = str(options["question"])
+            question = options["question"]
+            accepted = f"a string of 1..{MAX_INSTRUCTION} printable ASCII characters"
+            if not isinstance(question, str):
+                raise TypeError(f"reset option 'question' must be {accepted}, got {question!r}")
             if not self.observation_space["instruction"].contains(question):
-                raise ValueError(
-                    f"question must be 1..{MAX_INSTRUCTION} printable ASCII characters, got {question!r}"
-                )
+                raise ValueError(f"reset option 'question' must be {accepted}, got {question!r}")
         return category, affordance, k, seed, question
 
     def reset(
@@ -273,11 +277,7 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
             raise gym.error.ResetNeeded(
                 "call reset() before step(): an affsim episode is a single step"
             )
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != (self.action_dim,) or not np.all(np.isfinite(a)):
-            raise ValueError(
-                f"action must be {self.action_dim} finite values in [-1, 1], got {np.asarray(action)!r}"
-            )
+        a = check_action(action, self.action_space.shape)
         outcome = self._execute(np.clip(a, -1.0, 1.0), ep)
         ep.done = True
         info = self._episode_info()
@@ -380,6 +380,26 @@ def _corners(bounds: np.ndarray) -> np.ndarray:
     return np.array(
         [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
     )
+
+
+def _option_name(option: str, value: object, valid: tuple[str, ...], category: str = "") -> str:
+    """The canonical name of reset option ``category`` or ``affordance``, one of ``valid``."""
+    plural = {"category": "categories", "affordance": "affordances"}[option]
+    accepted = (
+        f"one of this env's {plural}{' for ' + category if category else ''} ({', '.join(valid)})"
+    )
+    if not isinstance(value, str):
+        raise TypeError(f"reset option {option!r} must name {accepted}, got {value!r}")
+    try:
+        if option == "category":
+            name = vocab.canonical_category(value)
+        else:
+            name = vocab.canonical_affordance(value, allow_synonyms=False)
+    except ValueError:
+        name = None
+    if name not in valid:
+        raise ValueError(f"reset option {option!r} must name {accepted}, got {value!r}")
+    return name
 
 
 def _copy_obs(obs: dict[str, Any]) -> dict[str, Any]:

@@ -18,10 +18,10 @@ from types import MappingProxyType
 from typing import Any
 
 from affsim import vocab
-from affsim.checks import check_float
+from affsim.checks import check_bool, check_float, check_int
 from affsim.instructions import INSTRUCTION_SPLITS, STYLES
-from affsim.sim.scene import MAX_CAMERAS, SceneConfig
-from affsim.sim.sensors import SAMPLERS, CameraConfig
+from affsim.sim.scene import MAX_CAMERAS, MAX_IMAGE_HEIGHT, MAX_IMAGE_WIDTH, SceneConfig
+from affsim.sim.sensors import MAX_DEPTH_NOISE, MAX_POINTS, SAMPLERS, CameraConfig
 
 TASKS = ("touch", "grasp")
 SPLITS = ("train", "val", "test")
@@ -125,10 +125,10 @@ class EnvConfig:
             )
         if self.split not in SPLITS:
             raise ValueError(f"split must be one of {SPLITS}, got {self.split!r}")
-        if not 1 <= self.objects_per_split <= MAX_OBJECTS_PER_SPLIT:
-            raise ValueError(
-                f"objects_per_split must be in 1..{MAX_OBJECTS_PER_SPLIT}, got {self.objects_per_split!r}"
-            )
+        set_(
+            "objects_per_split",
+            check_int("objects_per_split", self.objects_per_split, 1, MAX_OBJECTS_PER_SPLIT),
+        )
         if self.instruction_split not in INSTRUCTION_SPLITS:
             raise ValueError(
                 f"instruction_split must be one of {INSTRUCTION_SPLITS}, got {self.instruction_split!r}"
@@ -139,15 +139,36 @@ class EnvConfig:
             raise ValueError(
                 "instruction_split 'paraphrase' has reasoning questions only; use style 'reasoning' or 'both'"
             )
-        if self.n_points <= 0:
-            raise ValueError(f"n_points must be positive, got {self.n_points!r}")
-        if not 1 <= self.n_cameras <= MAX_CAMERAS:
-            raise ValueError(f"n_cameras must be in 1..{MAX_CAMERAS}, got {self.n_cameras!r}")
+        set_("n_points", check_int("n_points", self.n_points, 1, MAX_POINTS))
+        set_("n_cameras", check_int("n_cameras", self.n_cameras, 1, MAX_CAMERAS))
+        # The scene's offscreen framebuffer is MAX_IMAGE_WIDTH x MAX_IMAGE_HEIGHT pixels.
+        for name, high in (
+            ("camera_width", MAX_IMAGE_WIDTH),
+            ("camera_height", MAX_IMAGE_HEIGHT),
+            ("render_width", MAX_IMAGE_WIDTH),
+            ("render_height", MAX_IMAGE_HEIGHT),
+        ):
+            set_(name, check_int(name, getattr(self, name), 16, high))
         if self.sampler not in SAMPLERS:
             raise ValueError(f"sampler must be one of {SAMPLERS}, got {self.sampler!r}")
-        set_("elevation", tuple(float(e) for e in self.elevation))
-        if len(self.elevation) != 2:
-            raise ValueError(f"elevation must be [low, high] degrees, got {self.elevation!r}")
+        elevation = self.elevation
+        if (
+            isinstance(elevation, (str, bytes))
+            or not hasattr(elevation, "__len__")
+            or len(elevation) != 2
+        ):
+            raise ValueError(f"elevation must be [low, high] degrees, got {elevation!r}")
+        set_(
+            "elevation",
+            tuple(check_float("elevation", e, -10.0, 90.0, unit="degrees") for e in elevation),
+        )
+        set_(
+            "depth_noise",
+            check_float("depth_noise", self.depth_noise, 0.0, MAX_DEPTH_NOISE, unit="m"),
+        )
+        set_("dropout", check_float("dropout", self.dropout, 0.0, 1.0, high_open=True))
+        for name in ("observe_rgb", "observe_depth", "observe_normals"):
+            set_(name, check_bool(name, getattr(self, name)))
         set_(
             "placement_range",
             check_float(
@@ -169,11 +190,7 @@ class EnvConfig:
                     name, getattr(self, name), 0.0, MAX_TOUCH_DISTANCE, low_open=True, unit="m"
                 ),
             )
-        if self.max_cached_scenes < 1:
-            raise ValueError(f"max_cached_scenes must be >= 1, got {self.max_cached_scenes!r}")
-        for name in ("render_width", "render_height"):
-            if not 16 <= getattr(self, name) <= 1280:
-                raise ValueError(f"{name} must be in 16..1280 pixels, got {getattr(self, name)!r}")
+        set_("max_cached_scenes", check_int("max_cached_scenes", self.max_cached_scenes, 1))
         # The sensor validates its own fields (resolution, noise, dropout, elevation).
         self.camera_config()
 

@@ -306,6 +306,21 @@ def config_from_args(args: argparse.Namespace) -> EvalConfig:
     )
 
 
+def check_env_kwargs(cfg: EvalConfig) -> None:
+    """Make ``cfg.env`` with its kwargs once: a bad one is a ``ValueError`` naming ``--env-kwargs``.
+
+    The env's own error (a ``TypeError`` for an unknown kwarg, listing the
+    valid ones, or a value of the wrong type) says what is wrong; the CLI
+    prints it as one line instead of a traceback.  Builds no scene.
+    """
+    try:
+        gym.make(cfg.env, **cfg.make_kwargs()).close()
+    except (TypeError, gym.error.Error) as err:
+        raise ValueError(f"--env {cfg.env} --env-kwargs {cfg.env_kwargs}: {err}") from None
+
+
 def main_from_args(args: argparse.Namespace) -> str:
     """Run ``affsim eval-policy``; returns what to print."""
-    return format_summary(run(config_from_args(args)))
+    cfg = config_from_args(args)
+    check_env_kwargs(cfg)
+    return format_summary(run(cfg))

@@ -28,7 +28,7 @@ from affsim.sim.primitives import (
 from affsim.sim.scene import Scene
 from affsim.sim.scoring import GraspScore, score_grasp
 from envs import render as draw
-from envs.actions import DOWN
+from envs.actions import DOWN, check_action
 from envs.base import POINT_BOUND, AffordanceEnv, _copy_obs
 from envs.config import EnvConfig
 from envs.predictor import Predictor, check_scores
@@ -390,12 +390,7 @@ class GraspControlEnv(AffordanceEnv):
         c, ep = self._control, self._episode
         if c is None or ep is None or c.done:
             raise gym.error.ResetNeeded("call reset() before step() (and after an episode ends)")
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != (CONTROL_DIM,) or not np.all(np.isfinite(a)):
-            raise ValueError(
-                f"action must be {CONTROL_DIM} finite values in [-1, 1], got {np.asarray(action)!r}"
-            )
-        a = np.clip(a, -1.0, 1.0)
+        a = np.clip(check_action(action, self.action_space.shape), -1.0, 1.0)
         cfg = self.control
         scene = ep.entry.scene
         m, d = scene.model, scene.data

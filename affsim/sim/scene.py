@@ -33,6 +33,8 @@ from affsim.sim.physics import PhysicsConfig
 OBJECT = "object"
 TABLE = "table"
 MAX_CAMERAS = 8  # sensor cameras baked into every model; poses are set at run time
+MAX_IMAGE_WIDTH = 1280  # pixels: the offscreen framebuffer; no image may be larger
+MAX_IMAGE_HEIGHT = 960
 
 
 @dataclass(frozen=True)
@@ -185,8 +187,8 @@ def _build_spec(obj: ObjectInputs, cfg: SceneConfig) -> mujoco.MjSpec:
     # materials) keep it; the gripper's come from its geoms' masses.
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_AUTO
     cfg.physics.apply(spec)
-    spec.visual.global_.offwidth = 1280
-    spec.visual.global_.offheight = 960
+    spec.visual.global_.offwidth = MAX_IMAGE_WIDTH
+    spec.visual.global_.offheight = MAX_IMAGE_HEIGHT
     spec.visual.quality.shadowsize = 0
     half = cfg.table_size / 2
     spec.worldbody.add_geom(

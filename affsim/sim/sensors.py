@@ -21,11 +21,15 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from affsim.checks import check_float, check_int
 from affsim.pointcloud import farthest_point_sample
 from affsim.sim.gl import RendererSlot
-from affsim.sim.scene import MAX_CAMERAS, Scene
+from affsim.sim.scene import MAX_CAMERAS, MAX_IMAGE_HEIGHT, MAX_IMAGE_WIDTH, Scene
 
 SAMPLERS = ("fps", "voxel", "random")
+# Points per observation at most: 16x the 4096 the envs use (a billion was a MemoryError).
+MAX_POINTS = 65_536
+MAX_DEPTH_NOISE = 0.1  # m: the most depth noise (std); more buries any object in noise
 
 
 @dataclass(frozen=True)
@@ -44,23 +48,19 @@ class CameraConfig:
     dropout: float = 0.0  # fraction of object pixels dropped at random
 
     def __post_init__(self) -> None:
-        if not 1 <= self.n_cameras <= MAX_CAMERAS:
-            raise ValueError(f"n_cameras must be in 1..{MAX_CAMERAS}, got {self.n_cameras}")
-        if self.width < 16 or self.height < 16:
-            raise ValueError(f"resolution must be at least 16x16, got {self.width}x{self.height}")
+        check_int("n_cameras", self.n_cameras, 1, MAX_CAMERAS)
+        check_int("width", self.width, 16, MAX_IMAGE_WIDTH)
+        check_int("height", self.height, 16, MAX_IMAGE_HEIGHT)
         if not 5.0 <= self.fovy <= 120.0:
             raise ValueError(f"fovy must be 5..120 degrees, got {self.fovy}")
         if self.sampler not in SAMPLERS:
             raise ValueError(f"sampler must be one of {SAMPLERS}, got {self.sampler!r}")
-        if not 0.0 <= self.dropout < 1.0 or self.depth_noise < 0:
-            raise ValueError(
-                f"need 0 <= dropout < 1 and depth_noise >= 0, got {self.dropout}, {self.depth_noise}"
-            )
+        check_float("dropout", self.dropout, 0.0, 1.0, high_open=True)
+        check_float("depth_noise", self.depth_noise, 0.0, MAX_DEPTH_NOISE, unit="m")
         lo, hi = self.elevation
         if not -10.0 <= lo <= hi <= 90.0:
             raise ValueError(f"elevation range must lie in -10..90 degrees, got {self.elevation}")
-        if self.n_points <= 0:
-            raise ValueError(f"n_points must be positive, got {self.n_points}")
+        check_int("n_points", self.n_points, 1, MAX_POINTS)
 
 
 @dataclass(frozen=True, eq=False)
