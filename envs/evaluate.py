@@ -2,23 +2,30 @@
 
 ``affsim eval-policy --env affsim/Grasp-v0 --policy oracle --episodes 100 --split test``
 
-``--policy predictor --predictor MODULE:FACTORY [--predictor-kwargs JSON]``
-drives the planner with ``FACTORY(**kwargs)``: a Predictor, or an informed
-reference (:class:`envs.predictor.InformedPredictor`, e.g.
+``--predictor MODULE:FACTORY [--predictor-kwargs JSON]`` (``--policy
+predictor`` is implied) drives the planner with ``FACTORY(**kwargs)``: a
+Predictor, or an informed reference
+(:class:`envs.predictor.InformedPredictor`, e.g.
 ``benchmarks.references:whole_object`` or ``:category_prior``) that is told
 each episode's true category and affordance; the summary's ``informed`` says
-which.
+which.  ``MODULE`` is found on ``sys.path`` or in the current directory, or is
+a file: ``./mypred.py:Factory`` (:mod:`affsim.plugins`).  From Python,
+``evaluate_policy("affsim/Touch-v0", predictor=obj, episodes=10)`` takes the
+object itself.
 
 Episode ``i`` is ``env.reset(seed=cfg.seed + i)``, so the episodes (objects,
 questions, poses, views) are the same for every policy and every number of
-workers; ``workers > 1`` runs them in an ``AsyncVectorEnv``.  The summary and
-one record per episode are written as JSON (atomically).
+workers; ``workers > 1`` runs them in an ``AsyncVectorEnv``.  A tqdm bar shows
+episodes/s and the running success; each finished episode's record is
+appended to ``OUT.jsonl`` beside the summary (:mod:`envs.episode_log`), and
+``resume=True`` (``--resume``) continues a stopped run from it with the
+records an uninterrupted run gives.  The summary and every record are written
+as JSON (atomically) at the end.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import time
 from collections import defaultdict
@@ -28,11 +35,14 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from tqdm import tqdm
 
 import envs  # noqa: F401  (registers the ids)
 from affsim.io import write_json
+from affsim.plugins import call_factory
 from affsim.sim.scoring import wilson_interval
 from envs.commands import POLICIES
+from envs.episode_log import EpisodeLog
 from envs.policies import PredictorPolicy, make_policy
 from envs.predictor import InformedPredictor, Predictor, is_informed
 
@@ -42,17 +52,25 @@ class EvalConfig:
     """``affsim eval-policy``."""
 
     env: str = "affsim/Grasp-v0"  # registered env id
-    policy: str = "oracle"  # "random", "oracle" or "predictor"
+    policy: str | None = (
+        None  # "random", "oracle" or "predictor"; None: predictor if given, else oracle
+    )
     episodes: int = 100  # episodes to run
     split: str = "test"  # object split (overrides env_kwargs["split"])
     seed: int = 0  # episode i is reset(seed=seed + i); the policy is seeded with it too
     workers: int = 1  # sub-environments; > 1 runs an AsyncVectorEnv
     out: str | None = None  # JSON path; None: reports/eval/{env}_{policy}_{split}.json
     env_kwargs: dict[str, Any] = field(default_factory=dict)  # further env kwargs (JSON values)
-    predictor: str | None = None  # "module:factory" returning a Predictor (policy "predictor")
+    # "MODULE:FACTORY" or "PATH.py:FACTORY" returning a Predictor, or a Predictor
+    # (or InformedPredictor) object itself (policy "predictor")
+    predictor: Any = None
     predictor_kwargs: dict[str, Any] = field(default_factory=dict)  # the factory's kwargs (JSON)
+    resume: bool = False  # continue the records in out_path's .jsonl (same settings) if any
+    progress: bool = True  # a tqdm bar on stderr: episodes/s and the running success
 
     def __post_init__(self) -> None:
+        if self.policy is None:
+            object.__setattr__(self, "policy", "oracle" if self.predictor is None else "predictor")
         if self.policy not in POLICIES:
             raise ValueError(f"policy must be one of {POLICIES}, got {self.policy!r}")
         if self.episodes <= 0:
@@ -62,10 +80,20 @@ class EvalConfig:
         if self.seed < 0:
             raise ValueError(f"seed must be non-negative, got {self.seed}")
         if (self.policy == "predictor") != (self.predictor is not None):
-            raise ValueError("give --predictor MODULE:FACTORY exactly when --policy predictor")
+            raise ValueError(
+                f"give --predictor MODULE:FACTORY exactly when --policy predictor (got --policy "
+                f"{self.policy} and --predictor {self.predictor_name})"
+            )
+        if isinstance(self.predictor, str) and not self.predictor:
+            raise ValueError("predictor must be a non-empty MODULE:FACTORY string, got ''")
         if self.predictor_kwargs and self.predictor is None:
             raise ValueError(
                 f"predictor_kwargs {self.predictor_kwargs!r} given without --predictor"
+            )
+        if self.predictor_kwargs and not isinstance(self.predictor, str):
+            raise ValueError(
+                f"predictor_kwargs {self.predictor_kwargs!r} need a MODULE:FACTORY predictor, "
+                "not an object"
             )
         json.dumps(self.env_kwargs)  # kwargs must be JSON-serialisable: fail early if not
         json.dumps(self.predictor_kwargs)
@@ -76,6 +104,18 @@ class EvalConfig:
             return Path(self.out)
         name = self.env.split("/")[-1]
         return Path("reports/eval") / f"{name}_{self.policy}_{self.split}.json"
+
+    @property
+    def records_path(self) -> Path:
+        """The JSONL the records stream to, beside the summary."""
+        return self.out_path.with_suffix(".jsonl")
+
+    @property
+    def predictor_name(self) -> str | None:
+        """The spec as given, or a predictor object's name (its ``name``, else a short repr)."""
+        if self.predictor is None or isinstance(self.predictor, str):
+            return self.predictor
+        return predictor_label(self.predictor)
 
     def make_kwargs(self) -> dict[str, Any]:
         return {**self.env_kwargs, "split": self.split}
@@ -96,20 +136,41 @@ def _rate(records: list[dict[str, Any]]) -> dict[str, Any]:
     return {"episodes": n, "successes": k, "success_rate": k / n if n else 0.0, "ci95": [lo, hi]}
 
 
+def predictor_label(predictor: object) -> str:
+    """A predictor object's ``name``, else a one-line repr, else its class name."""
+    name = getattr(predictor, "name", None)
+    if isinstance(name, str) and name:
+        return name
+    text = repr(predictor)
+    if type(predictor).__repr__ is object.__repr__ or "\n" in text or len(text) > 80:
+        return type(predictor).__name__
+    return text
+
+
+def _check_predictor(obj: object, what: str) -> Predictor | InformedPredictor:
+    # a class has the methods too: a factory left uncalled must not pass as a predictor
+    if isinstance(obj, type) or (not isinstance(obj, Predictor) and not is_informed(obj)):
+        raise ValueError(
+            f"{what} is a {type(obj).__name__}, which is neither a Predictor nor an "
+            "InformedPredictor (it needs predict and predict_batch, or predict_item)"
+        )
+    return obj
+
+
 def load_predictor(
     spec: str, kwargs: dict[str, Any] | None = None
 ) -> Predictor | InformedPredictor:
-    """Call ``module:factory(**kwargs)`` and return the (possibly informed) predictor it makes."""
-    module, _, attr = spec.partition(":")
-    if not module or not attr:
-        raise ValueError(f"--predictor must be MODULE:FACTORY, got {spec!r}")
-    obj = getattr(importlib.import_module(module), attr)(**(kwargs or {}))
-    if not isinstance(obj, Predictor) and not is_informed(obj):
-        raise ValueError(
-            f"{spec}() returned {type(obj).__name__}, which is neither a Predictor nor an "
-            "InformedPredictor"
-        )
-    return obj
+    """Call ``FACTORY(**kwargs)`` of ``MODULE:FACTORY`` or ``PATH.py:FACTORY``; return what it makes.
+
+    ``MODULE`` is imported from ``sys.path`` or the current directory; a file
+    path (``./mypred.py``) is loaded as it is (:func:`affsim.plugins.resolve`).
+
+    Raises:
+        ValueError: the spec cannot be resolved, or the factory made neither a
+            Predictor nor an InformedPredictor.
+        FileNotFoundError: the file of a ``PATH.py:FACTORY`` spec does not exist.
+    """
+    return _check_predictor(call_factory(spec, kwargs), f"{spec}()'s result")
 
 
 def _jsonable(v: Any) -> Any:
@@ -169,22 +230,114 @@ def _act_all(policy, obs: list[dict], infos: list[dict]) -> tuple[np.ndarray, li
     return np.stack(actions), plans
 
 
-def run(cfg: EvalConfig) -> EvalResult:
-    """Run the evaluation, write the JSON, return the result."""
+def _header(cfg: EvalConfig) -> dict[str, Any]:
+    # what makes the records: a resumed run must match it (episodes and workers change none)
+    return _jsonable(
+        {
+            "env": cfg.env,
+            "policy": cfg.policy,
+            "predictor": cfg.predictor_name,
+            "predictor_kwargs": cfg.predictor_kwargs,
+            "split": cfg.split,
+            "seed": cfg.seed,
+            "env_kwargs": cfg.make_kwargs(),
+        }
+    )
+
+
+class _Progress:
+    """The tqdm bar (episodes/s, running success) and the streamed records."""
+
+    def __init__(self, cfg: EvalConfig, log: EpisodeLog, records: list, policy, show: bool):
+        self.log, self.records, self.policy = log, records, policy
+        self.successes = sum(bool(r["success"]) for r in records)
+        self.bar = tqdm(
+            total=cfg.episodes,
+            initial=len(records),
+            unit=" episodes",  # "1.50 episodes/s"
+            desc=cfg.env.split("/")[-1],
+            disable=not show,
+            dynamic_ncols=True,
+            # episodes/s even below one a second (tqdm's default turns it into s/episode)
+            bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}, "
+            "{rate_noinv_fmt}{postfix}]",
+        )
+        self._postfix()
+
+    def _postfix(self) -> None:
+        n = len(self.records)
+        if n:
+            self.bar.set_postfix_str(
+                f"success {self.successes / n:.3f} ({self.successes}/{n})", refresh=False
+            )
+
+    def add(self, new: list[dict[str, Any]]) -> None:
+        self.records.extend(new)
+        self.successes += sum(bool(r["success"]) for r in new)
+        rng = getattr(self.policy, "rng", None)
+        self.log.write(new, len(self.records), rng.bit_generator.state if rng else None)
+        self._postfix()
+        self.bar.update(len(new))
+
+    def close(self) -> None:
+        self.bar.close()
+        self.log.close()
+
+
+def run(cfg: EvalConfig, *, progress: bool | None = None) -> EvalResult:
+    """Run the evaluation (or resume it), stream the records, write the JSON, return the result.
+
+    Args:
+        cfg: what to evaluate.
+        progress: show the tqdm bar; None: ``cfg.progress``.
+    """
     kwargs = cfg.make_kwargs()
     probe = gym.make(cfg.env, **kwargs)  # builds no scene until reset
-    predictor = load_predictor(cfg.predictor, cfg.predictor_kwargs) if cfg.predictor else None
+    predictor = cfg.predictor
+    if isinstance(predictor, str):
+        predictor = load_predictor(predictor, cfg.predictor_kwargs)
+    elif predictor is not None:
+        _check_predictor(predictor, "predictor")
     policy = make_policy(cfg.policy, probe, seed=cfg.seed, predictor=predictor)
-    records: list[dict[str, Any]] = []
+    log, kept, rng_state = EpisodeLog.open(cfg.records_path, _header(cfg), cfg.resume)
+    kept = kept[: cfg.episodes]
+    if rng_state is not None and getattr(policy, "rng", None) is not None:
+        policy.rng.bit_generator.state = rng_state  # draws as if episodes 0..k-1 had run here
+    records: list[dict[str, Any]] = list(kept)
+    resumed = len(records)
+    bar = _Progress(cfg, log, records, policy, cfg.progress if progress is None else progress)
     t0 = time.perf_counter()
+    try:
+        _episodes(cfg, kwargs, probe, policy, bar, resumed)
+    finally:
+        bar.close()
+    seconds = time.perf_counter() - t0
+    summary = _summarise(cfg, records, seconds)
+    summary["resumed_episodes"] = resumed  # episodes taken from the .jsonl, not run now
+    ran = len(records) - resumed
+    summary["episodes_per_second"] = ran / seconds if ran and seconds > 0 else None
+    summary["records_jsonl"] = str(cfg.records_path)
+    # Told the true category and affordance (an informed reference), not a question reader.
+    summary["informed"] = bool(getattr(policy, "informed", False))
+    out = write_json(cfg.out_path, {**summary, "records": records})
+    return EvalResult(summary, records, Path(out))
+
+
+def _episodes(cfg: EvalConfig, kwargs: dict, probe, policy, bar: _Progress, start: int) -> None:
+    """Run episodes ``start .. cfg.episodes - 1``, handing each finished one to ``bar``."""
+    if start >= cfg.episodes:
+        probe.close()
+        return
     if cfg.workers == 1:
         env = probe
-        for i in range(cfg.episodes):
-            obs, info = env.reset(seed=cfg.seed + i)
-            action = policy(obs, info)
-            _, _, _, _, step_info = env.step(action)
-            records.append(_record(i, cfg.seed + i, step_info, policy.last))
-        env.close()
+        try:
+            for i in range(start, cfg.episodes):
+                obs, info = env.reset(seed=cfg.seed + i)
+                action = policy(obs, info)
+                _, _, _, _, step_info = env.step(action)
+                bar.add([_record(i, cfg.seed + i, step_info, policy.last)])
+        finally:
+            env.close()
     else:
         probe.close()
         # Every step ends every episode, and each batch is reset with explicit seeds.
@@ -201,23 +354,48 @@ def run(cfg: EvalConfig) -> EvalResult:
             **kwargs,
         )
         try:
-            for start in range(0, cfg.episodes, cfg.workers):
-                seeds = [cfg.seed + start + j for j in range(cfg.workers)]
+            for first in range(start, cfg.episodes, cfg.workers):
+                seeds = [cfg.seed + first + j for j in range(cfg.workers)]
+                m = min(cfg.workers, cfg.episodes - first)
                 obs_b, info_b = venv.reset(seed=seeds)
-                obs = [_unbatch(obs_b, j) for j in range(cfg.workers)]
-                infos = [_unbatch(info_b, j) for j in range(cfg.workers)]
+                obs = [_unbatch(obs_b, j) for j in range(m)]
+                infos = [_unbatch(info_b, j) for j in range(m)]
+                # only the m real episodes are planned: the policy's generator then
+                # draws what one worker's run would, and a resumed run continues it
                 actions, plans = _act_all(policy, obs, infos)
-                _, _, _, _, step_b = venv.step(actions.astype(np.float32))
-                for j in range(min(cfg.workers, cfg.episodes - start)):
-                    records.append(_record(start + j, seeds[j], _unbatch(step_b, j), plans[j]))
+                pad = np.repeat(actions[:1], cfg.workers - m, axis=0)
+                _, _, _, _, step_b = venv.step(np.concatenate([actions, pad]).astype(np.float32))
+                bar.add(
+                    [_record(first + j, seeds[j], _unbatch(step_b, j), plans[j]) for j in range(m)]
+                )
         finally:
             venv.close()
-    seconds = time.perf_counter() - t0
-    summary = _summarise(cfg, records, seconds)
-    # Told the true category and affordance (an informed reference), not a question reader.
-    summary["informed"] = bool(getattr(policy, "informed", False))
-    out = write_json(cfg.out_path, {**summary, "records": records})
-    return EvalResult(summary, records, Path(out))
+
+
+def evaluate_policy(
+    env: str = "affsim/Grasp-v0",
+    predictor: Any = None,
+    *,
+    progress: bool | None = None,
+    **config: Any,
+) -> EvalResult:
+    """Evaluate a predictor object (or a policy by name) on an env: the Python ``eval-policy``.
+
+    ``evaluate_policy("affsim/Touch-v0", predictor=MyPredictor(), episodes=10)``
+
+    Args:
+        env: a registered env id.
+        predictor: a Predictor (``predict``, ``predict_batch``), an
+            InformedPredictor, a ``"MODULE:FACTORY"``/``"PATH.py:FACTORY"``
+            spec, or None for the policy named by ``policy`` (default oracle).
+        progress: show the tqdm bar (None: ``config["progress"]``, default True).
+        **config: any other :class:`EvalConfig` field (episodes, split, seed,
+            workers, out, env_kwargs, predictor_kwargs, resume, policy).
+
+    Returns:
+        The :class:`EvalResult` (the JSON and the .jsonl are written too).
+    """
+    return run(EvalConfig(env=env, predictor=predictor, **config), progress=progress)
 
 
 def _summarise(cfg: EvalConfig, records: list[dict[str, Any]], seconds: float) -> dict[str, Any]:
@@ -230,7 +408,7 @@ def _summarise(cfg: EvalConfig, records: list[dict[str, Any]], seconds: float) -
     return {
         "env": cfg.env,
         "policy": cfg.policy,
-        "predictor": cfg.predictor,
+        "predictor": cfg.predictor_name,
         "predictor_kwargs": cfg.predictor_kwargs,
         "split": cfg.split,
         "seed": cfg.seed,
@@ -266,7 +444,13 @@ def format_summary(result: EvalResult) -> str:
         lines.append(
             f"  {c:<{width}}  {r['successes']:>4}/{r['episodes']:<4} {r['success_rate']:.3f}  ({clo:.3f}-{chi:.3f})"
         )
-    lines.append(f"{s['episodes_per_second']:.2f} episodes/s; wrote {result.out}")
+    rate = s["episodes_per_second"]
+    resumed = s.get("resumed_episodes") or 0
+    lines.append(
+        (f"{rate:.2f} episodes/s" if rate is not None else "no episodes run")
+        + (f" ({resumed} resumed from {s['records_jsonl']})" if resumed else "")
+        + f"; wrote {result.out}"
+    )
     return "\n".join(lines)
 
 
@@ -295,6 +479,8 @@ def config_from_args(args: argparse.Namespace) -> EvalConfig:
     return EvalConfig(
         env=args.env,
         policy=args.policy,
+        resume=bool(getattr(args, "resume", False)),
+        progress=not getattr(args, "no_progress", False),
         episodes=args.episodes,
         split=args.split,
         seed=args.seed,
