@@ -15,9 +15,19 @@ import argparse
 def add_eval_seg(sub: argparse._SubParsersAction) -> None:
     """Add ``eval-seg`` to the ``affsim`` command's subparsers."""
     p = sub.add_parser(
-        "eval-seg", help="3D-AffordanceLLM segmentation metrics of a checkpoint on an IRAS split"
+        "eval-seg",
+        help="3D-AffordanceLLM segmentation metrics of a checkpoint or predictor on an IRAS split",
     )
-    p.add_argument("--checkpoint", required=True, help="model checkpoint to evaluate")
+    p.add_argument("--checkpoint", default=None, help="model checkpoint to evaluate")
+    p.add_argument(
+        "--predictor",
+        default=None,
+        help="instead of --checkpoint: MODULE:FACTORY or PATH.py:FACTORY (e.g. "
+        "./mypred.py:Factory) returning a Predictor",
+    )
+    p.add_argument(
+        "--predictor-kwargs", default="{}", help="JSON object of the factory's keyword arguments"
+    )
     p.add_argument("--data", required=True, help="folder of a built dataset (affsim dataset build)")
     p.add_argument("--split", default="test", help="shape split: train, val or test")
     p.add_argument("--views", default="full", help="comma list of full, partial")

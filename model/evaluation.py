@@ -1,6 +1,7 @@
 """Evaluate an affordance predictor on an IRAS split: the 3D-AffordanceLLM tables.
 
 ``affsim eval-seg --checkpoint C --data DIR --split test --views full,partial``
+``affsim eval-seg --predictor ./mypred.py:Factory --data DIR`` (any Predictor)
 
 Every item of the split (one per shape, view and affordance, with its fixed
 evaluation question) is scored in dataset order, in batches, by anything with
@@ -17,7 +18,9 @@ soft-score metrics; the summary and one record per item are written as JSON
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import re
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -31,6 +34,7 @@ from affsim.dataset.build import SPLITS, VIEWS
 from affsim.dataset.reader import IrasDataset, IrasItem
 from affsim.instructions import INSTRUCTION_SPLITS, STYLES
 from affsim.io import write_json
+from affsim.plugins import call_factory, spec_name
 from model.metrics import DEFAULT_THRESHOLD, SegmentationMetrics, SegmentationResult, jsonable
 
 
@@ -46,8 +50,8 @@ class BatchPredictor(Protocol):
 class EvalSegConfig:
     """``affsim eval-seg``."""
 
-    checkpoint: str  # checkpoint of a trained model (AffordancePredictor.from_checkpoint)
-    data: str  # folder of a built affsim dataset
+    checkpoint: str | None = None  # checkpoint of a trained model (or give predictor)
+    data: str = ""  # folder of a built affsim dataset
     split: str = "test"  # shape split: train, val or test
     views: tuple[str, ...] = ("full",)  # "full" and/or "partial" (every partial view)
     instruction_split: str | None = None  # train/closed/paraphrase/open; None: closed off train
@@ -57,12 +61,29 @@ class EvalSegConfig:
     max_items: int | None = None  # evaluate only the first N items (a quick look)
     out: str | None = None  # JSON path; None: reports/eval-seg/<checkpoint stem>-<split>.json
     device: str = "cpu"  # torch device of the model
+    # instead of a checkpoint: "MODULE:FACTORY" / "PATH.py:FACTORY" (called with
+    # predictor_kwargs), or a predictor object itself (the Python API)
+    predictor: Any = None
+    predictor_kwargs: dict[str, Any] = field(default_factory=dict)  # the factory's kwargs (JSON)
 
     def __post_init__(self) -> None:
-        for name in ("checkpoint", "data", "device"):
+        if (self.checkpoint is None) == (self.predictor is None):
+            raise ValueError(
+                "give exactly one of checkpoint (--checkpoint) and predictor (--predictor), got "
+                f"checkpoint={self.checkpoint!r}, predictor={self.predictor!r}"
+            )
+        names = ("data", "device") if self.checkpoint is None else ("checkpoint", "data", "device")
+        for name in names:
             value = getattr(self, name)
             if not isinstance(value, str) or not value:
                 raise ValueError(f"{name} must be a non-empty string, got {value!r}")
+        if isinstance(self.predictor, str) and not self.predictor:
+            raise ValueError("predictor must be a non-empty MODULE:FACTORY string, got ''")
+        if self.predictor_kwargs and not isinstance(self.predictor, str):
+            raise ValueError(
+                f"predictor_kwargs {self.predictor_kwargs!r} need a MODULE:FACTORY predictor"
+            )
+        json.dumps(self.predictor_kwargs)  # JSON-serialisable: fail early if not
         if self.split not in SPLITS:
             raise ValueError(f"split must be one of {SPLITS}, got {self.split!r}")
         views = (self.views,) if isinstance(self.views, str) else tuple(self.views)
@@ -91,7 +112,17 @@ class EvalSegConfig:
         """Where the JSON goes."""
         if self.out is not None:
             return Path(self.out)
-        return Path("reports/eval-seg") / f"{Path(self.checkpoint).stem}-{self.split}.json"
+        safe = re.sub(r"[^\w.-]+", "_", self.name).strip("_") or "predictor"
+        return Path("reports/eval-seg") / f"{safe}-{self.split}.json"
+
+    @property
+    def name(self) -> str:
+        """What is evaluated: the checkpoint's stem, ``module.Factory`` or the predictor's name."""
+        if self.checkpoint is not None:
+            return Path(self.checkpoint).stem
+        if isinstance(self.predictor, str):
+            return spec_name(self.predictor)
+        return _predictor_name(self.predictor)
 
 
 @dataclass(frozen=True)
@@ -289,16 +320,36 @@ def evaluate_predictor(
     return SegEvalResult(result, records, settings, seconds, scores=all_scores)
 
 
+def load_predictor(spec: str, kwargs: dict[str, Any] | None = None) -> BatchPredictor:
+    """``FACTORY(**kwargs)`` of ``MODULE:FACTORY`` or ``PATH.py:FACTORY`` (:mod:`affsim.plugins`).
+
+    Raises:
+        ValueError: the spec cannot be resolved, or what it makes has neither
+            ``predict_batch`` nor ``predict_items``.
+    """
+    obj = call_factory(spec, kwargs)
+    _check_predictor(obj, spec)
+    return obj
+
+
+def _check_predictor(obj: object, what: str) -> None:
+    if not any(callable(getattr(obj, m, None)) for m in ("predict_batch", "predict_items")):
+        raise ValueError(
+            f"{what} gave a {type(obj).__name__}, which has neither predict_batch(points, "
+            "instructions) nor predict_items(points, categories, affordances)"
+        )
+
+
 def run_eval_seg(cfg: EvalSegConfig) -> SegEvalResult:
-    """Load the checkpoint's predictor, evaluate it, write the JSON, return the result.
+    """Load the checkpoint's (or make the given) predictor, evaluate it, write the JSON.
 
     Raises:
         FileNotFoundError: the checkpoint or the dataset does not exist.
-        ValueError: the dataset has no items for these settings.
+        ValueError: the dataset has no items for these settings, or the
+            predictor cannot be made.
     """
-    ckpt = Path(cfg.checkpoint)
-    if not ckpt.exists():
-        raise FileNotFoundError(f"checkpoint {ckpt} does not exist")
+    if cfg.checkpoint is not None and not Path(cfg.checkpoint).exists():
+        raise FileNotFoundError(f"checkpoint {cfg.checkpoint} does not exist")
     dataset = IrasDataset(
         cfg.data,
         cfg.split,
@@ -310,12 +361,24 @@ def run_eval_seg(cfg: EvalSegConfig) -> SegEvalResult:
         raise ValueError(
             f"{cfg.data} has no IRAS items in split {cfg.split!r} with views {list(cfg.views)}"
         )
-    # imported here: it pulls in torch and the model, which the CLI's --help must not
-    from model.predictor import AffordancePredictor
+    if cfg.checkpoint is None:
+        predictor = cfg.predictor
+        if isinstance(predictor, str):
+            predictor = load_predictor(predictor, cfg.predictor_kwargs)
+        else:
+            _check_predictor(predictor, "predictor")
+        source = {
+            "predictor_spec": cfg.predictor if isinstance(cfg.predictor, str) else None,
+            "predictor_kwargs": cfg.predictor_kwargs,
+        }
+    else:
+        # imported here: it pulls in torch and the model, which the CLI's --help must not
+        from model.predictor import AffordancePredictor
 
-    predictor = AffordancePredictor.from_checkpoint(
-        cfg.checkpoint, device=cfg.device, batch_size=cfg.batch_size
-    )
+        predictor = AffordancePredictor.from_checkpoint(
+            cfg.checkpoint, device=cfg.device, batch_size=cfg.batch_size
+        )
+        source = {"checkpoint": cfg.checkpoint, "device": cfg.device}
     result = evaluate_predictor(
         predictor,
         dataset,
@@ -323,9 +386,7 @@ def run_eval_seg(cfg: EvalSegConfig) -> SegEvalResult:
         batch_size=cfg.batch_size,
         max_items=cfg.max_items,
     )
-    result = replace(
-        result, settings={"checkpoint": cfg.checkpoint, "device": cfg.device, **result.settings}
-    )
+    result = replace(result, settings={**source, "name": cfg.name, **result.settings})
     out = write_json(cfg.out_path, result.as_dict())
     return replace(result, out=Path(out))
 
@@ -364,7 +425,9 @@ def format_tables(result: SegEvalResult | SegmentationResult, name: str | None =
         m, settings = result, {}
     if name is None:
         ckpt = settings.get("checkpoint")
-        name = Path(ckpt).stem if ckpt else str(settings.get("predictor") or "model")
+        name = settings.get("name") or (
+            Path(ckpt).stem if ckpt else str(settings.get("predictor") or "model")
+        )
     cl, inst, soft = m.class_level, m.instance_level, m.soft
     head = [f"**{name}**: {m.n_samples} items, threshold {m.threshold:g}"]
     if settings.get("split"):
@@ -444,8 +507,16 @@ def format_tables(result: SegEvalResult | SegmentationResult, name: str | None =
 
 def config_from_args(args: argparse.Namespace) -> EvalSegConfig:
     """The EvalSegConfig of parsed ``eval-seg`` arguments."""
+    try:
+        predictor_kwargs = json.loads(getattr(args, "predictor_kwargs", None) or "{}")
+    except json.JSONDecodeError as err:
+        raise ValueError(f"--predictor-kwargs is not valid JSON: {err}") from None
+    if not isinstance(predictor_kwargs, dict):
+        raise ValueError(f"--predictor-kwargs must be a JSON object, got {args.predictor_kwargs!r}")
     return EvalSegConfig(
         checkpoint=args.checkpoint,
+        predictor=getattr(args, "predictor", None),
+        predictor_kwargs=predictor_kwargs,
         data=args.data,
         split=args.split,
         views=tuple(v for v in args.views.split(",") if v),
