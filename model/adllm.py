@@ -114,7 +114,7 @@ class AdllmOutput:
 
     Attributes:
         mask_logits: (B, N).
-        text_loss: scalar cross-entropy of the answer tokens (None without answers).
+        text_loss: scalar cross-entropy of the answer tokens (None when not computed).
         aff_hidden: (B, H) the <AFF> hidden states.
         affordance_logits: (B, 18) the affordance head's logits (None without it).
         dense_logits: (B, N, 18) the segmenter's dense label logits (None without).
@@ -269,6 +269,7 @@ class AffordanceLLM(nn.Module):
         questions: list[str],
         with_answer: bool = True,
         cloud: torch.Tensor | None = None,
+        text_loss: bool = True,
     ) -> AdllmOutput:
         """Teacher-forced pass with the target answer.
 
@@ -279,6 +280,8 @@ class AffordanceLLM(nn.Module):
                 inference that forces the answer instead of generating it).
             cloud: (B,) long, the cloud each question asks about; the point
                 encoder and the backbone then run once per cloud.
+            text_loss: compute the answer's cross-entropy (False for
+                inference: the vocabulary projection was 15% of a query).
         """
         device = xyz.device
         n_tok = 1 + self.cfg.point_encoder.num_groups
@@ -290,12 +293,15 @@ class AffordanceLLM(nn.Module):
         if not bool((aff_pos.sum(1) == 1).all()):
             raise RuntimeError("every sequence must hold exactly one <AFF> in its answer")
         aff_hidden = hidden[aff_pos]  # (B, H)
-        # Next-token targets: position t predicts token t+1; only answer tokens count.
-        targets = lab[:, 1:]
-        pick = targets != IGNORE
-        text_loss = F.cross_entropy(self.bundle.logits(hidden[:, :-1][pick]).float(), targets[pick])
+        loss = None
+        if text_loss:
+            # Next-token targets: position t predicts token t+1; only answer tokens count.
+            targets = lab[:, 1:]
+            pick = targets != IGNORE
+            logits = self.bundle.logits(hidden[:, :-1][pick]).float()
+            loss = F.cross_entropy(logits, targets[pick])
         prompt = self.aff_proj(self.aff_norm(aff_hidden.to(xyz.dtype)))
-        return self._decode(xyz, prompt, cloud, text_loss, aff_hidden)
+        return self._decode(xyz, prompt, cloud, loss, aff_hidden)
 
     def _decode(
         self,

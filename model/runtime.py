@@ -114,5 +114,5 @@ class ModelRuntime:
         :meth:`model.adllm.AffordanceLLM.answer` to generate the text first.
         """
         if self.kind == "adllm":
-            return self.model(xyz, texts).mask_logits.sigmoid()
+            return self.model(xyz, texts, text_loss=False).mask_logits.sigmoid()
         return self.model(xyz, self._text(texts, xyz)).sigmoid()

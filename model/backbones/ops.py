@@ -7,6 +7,7 @@ run under ``torch.no_grad`` because indices carry no gradient.
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from torch import Tensor
 
@@ -41,21 +42,58 @@ def farthest_point_sample(xyz: Tensor, m: int) -> Tensor:
         ``idx[:, 0] == 0``.
     """
     _check_points("xyz", xyz)
-    b, n, _ = xyz.shape
+    n = xyz.shape[1]
     if not 1 <= m <= n:
         raise ValueError(f"m must be in [1, N={n}], got {m}")
-    idx = torch.zeros(b, m, dtype=torch.long, device=xyz.device)
+    # Float32 at least, since half-precision distances would make the picks
+    # depend on rounding.
+    pts = xyz if xyz.dtype == torch.float64 else xyz.float()
+    if xyz.device.type == "cpu":
+        # numpy's per-op overhead is a fraction of torch's for these tiny ops:
+        # 3.4x faster for 4096 -> 1024 points (the predictor's reduction), with
+        # the same float arithmetic, so the same picks (tested).
+        return torch.from_numpy(_fps_numpy(pts.detach().numpy(), m))
+    return _fps_torch(pts, m)
+
+
+def _fps_numpy(pts: np.ndarray, m: int) -> np.ndarray:
+    """:func:`farthest_point_sample` on a (B, N, 3) float array; (B, m) int64."""
+    b, n, _ = pts.shape
+    px, py, pz = (np.ascontiguousarray(pts[..., k]) for k in range(3))
+    rows = np.arange(b)
+    idx = np.zeros((b, m), dtype=np.int64)
+    min_d2 = np.full((b, n), np.inf, dtype=pts.dtype)
+    d2, t = np.empty_like(min_d2), np.empty_like(min_d2)
+    far = np.zeros(b, dtype=np.int64)
+    for i in range(1, m):
+        # ((dx^2 + dy^2) + dz^2), the order of the torch loop below
+        np.subtract(px, px[rows, far][:, None], out=d2)
+        np.multiply(d2, d2, out=d2)
+        np.subtract(py, py[rows, far][:, None], out=t)
+        np.multiply(t, t, out=t)
+        d2 += t
+        np.subtract(pz, pz[rows, far][:, None], out=t)
+        np.multiply(t, t, out=t)
+        d2 += t
+        np.minimum(min_d2, d2, out=min_d2)
+        far = min_d2.argmax(axis=1)
+        idx[:, i] = far
+    return idx
+
+
+def _fps_torch(pts: Tensor, m: int) -> Tensor:
+    """:func:`farthest_point_sample` with torch ops (any device); (B, m) long."""
+    b, n, _ = pts.shape
+    idx = torch.zeros(b, m, dtype=torch.long, device=pts.device)
     # Work on one (B, N) coordinate plane at a time: each op then stays under
     # torch's CPU parallel grain (32768 elements) for typical sizes and runs on
     # one thread.  The loop's ops are tiny, and a parallel region on a shared
     # machine waits for a descheduled thread (milliseconds per op), measured 2x
-    # to 100x slower than this serial form.  Float32 at least, since
-    # half-precision distances would make the picks depend on rounding.
-    pts = xyz if xyz.dtype == torch.float64 else xyz.float()
+    # to 100x slower than this serial form.
     planes = pts.permute(2, 0, 1).contiguous()  # (3, B, N)
     px, py, pz = planes
-    min_d2 = torch.full((b, n), float("inf"), dtype=pts.dtype, device=xyz.device)
-    far = torch.zeros(b, 1, dtype=torch.long, device=xyz.device)
+    min_d2 = torch.full((b, n), float("inf"), dtype=pts.dtype, device=pts.device)
+    far = torch.zeros(b, 1, dtype=torch.long, device=pts.device)
     for i in range(1, m):
         lx, ly, lz = planes.gather(2, far[None].expand(3, b, 1))  # 3 x (B, 1)
         d2 = (px - lx).square_()

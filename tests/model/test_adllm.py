@@ -75,6 +75,15 @@ def test_batching_does_not_change_a_sample(model: AffordanceLLM) -> None:
     assert torch.allclose(both[1], alone[0], atol=1e-4)
 
 
+def test_inference_without_the_text_loss_gives_the_same_mask(model: AffordanceLLM) -> None:
+    xyz = _cloud(2)
+    qs = ["Where do I hold this mug?", "Which part can pour the water out?"]
+    with torch.no_grad():
+        full = model(xyz, qs)
+        fast = model(xyz, qs, text_loss=False)
+    assert full.text_loss is not None and fast.text_loss is None
+    assert torch.equal(full.mask_logits, fast.mask_logits)
+
 def test_masks_depend_on_the_question(model: AffordanceLLM) -> None:
     xyz = _cloud(1)
     a = model(xyz, ["Where do I hold this mug?"]).mask_logits

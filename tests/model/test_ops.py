@@ -67,6 +67,18 @@ def test_fps_float64_and_bad_m() -> None:
         farthest_point_sample(xyz[0], 3)
 
 
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64, torch.float16])
+def test_fps_numpy_path_picks_what_the_torch_loop_picks(dtype) -> None:
+    # CPU tensors take the numpy loop (faster); other devices the torch loop.
+    # Both must give the same indices, so a checkpoint's predictions do not
+    # depend on where FPS ran.
+    for seed in range(4):
+        xyz = (_cloud(2, 4096, seed) * (1 + seed)).to(dtype)
+        pts = xyz if dtype == torch.float64 else xyz.float()
+        assert torch.equal(farthest_point_sample(xyz, 1024), ops._fps_torch(pts, 1024))
+    assert farthest_point_sample(xyz, 8).dtype == torch.long
+
+
 def test_knn_of_a_grid() -> None:
     g = np.stack(np.meshgrid(np.arange(5), np.arange(5), indexing="ij"), -1).reshape(-1, 2)
     xyz = torch.from_numpy(np.c_[g, np.zeros(len(g))].astype(np.float32))[None]
