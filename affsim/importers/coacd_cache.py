@@ -22,6 +22,15 @@ package version, so changing any of them recomputes.  The file holds
 piece), ``vertex_counts`` (k,) and ``face_counts`` (k,) int64; it is written
 atomically and read with ``allow_pickle=False``.  An unreadable file is
 recomputed and overwritten.  Deleting the folder is always safe.
+
+Budget.  CoACD's time grows quickly with the faces it cuts (1344 faces: 54 s;
+an 82k-face sphere did not finish in minutes), and it has no timeout of its
+own.  A component above ``CoacdConfig.max_faces`` (20,000 by default) is first
+simplified to that many faces with trimesh's quadric decimation when the
+``fast_simplification`` package is installed, and refused with a ValueError
+naming the budget otherwise.  CoACD's own effort settings are bounded too:
+``mcts_iterations`` <= 1000, ``resolution`` <= 50,000 and
+``preprocess_resolution`` <= 200.
 """
 
 from __future__ import annotations
@@ -42,6 +51,9 @@ from affsim.io import atomic_path
 
 CACHE_ENV = "AFFSIM_CACHE_DIR"
 DEFAULT_CACHE = Path("~/.cache/affsim/coacd")
+MAX_FACES = 20_000  # default CoACD face budget per component (see the module docstring)
+# Upper bounds of CoACD's effort settings: past them one cut takes minutes.
+EFFORT_LIMITS = {"mcts_iterations": 1000, "resolution": 50_000, "preprocess_resolution": 200}
 CACHE_FORMAT = "affsim-coacd-v1"  # bump when the stored layout changes
 
 # The CoacdConfig fields that change CoACD's output; only these enter the key.
@@ -84,6 +96,9 @@ class CoacdConfig:
             as convex and skips CoACD.
         min_thickness: flat components (a single-sided panel) are thickened to
             this many metres so that their hull has volume.
+        max_faces: CoACD's face budget: a component with more faces is
+            simplified to this many first (needs ``fast_simplification``),
+            else refused with a ValueError.
     """
 
     threshold: float = 0.05
@@ -97,6 +112,7 @@ class CoacdConfig:
     hull_below_faces: int = 50
     convex_tolerance: float = 0.01
     min_thickness: float = 1.0e-3
+    max_faces: int = MAX_FACES
 
     def __post_init__(self) -> None:
         if not 0.0 < self.threshold <= 1.0:
@@ -112,11 +128,28 @@ class CoacdConfig:
                 )
         for name, low in (("preprocess_resolution", 10), ("resolution", 100)):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ValueError(f"CoacdConfig.{name} must be an integer >= {low}, got {value!r}")
-        if not isinstance(self.mcts_iterations, int) or self.mcts_iterations < 1:
+            high = EFFORT_LIMITS[name]
+            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+                raise ValueError(
+                    f"CoacdConfig.{name} must be an integer in [{low}, {high}], got {value!r}"
+                )
+        high = EFFORT_LIMITS["mcts_iterations"]
+        if (
+            isinstance(self.mcts_iterations, bool)
+            or not isinstance(self.mcts_iterations, int)
+            or not 1 <= self.mcts_iterations <= high
+        ):
             raise ValueError(
-                f"CoacdConfig.mcts_iterations must be a positive integer, got {self.mcts_iterations!r}"
+                f"CoacdConfig.mcts_iterations must be an integer in [1, {high}], "
+                f"got {self.mcts_iterations!r}"
+            )
+        if (
+            isinstance(self.max_faces, bool)
+            or not isinstance(self.max_faces, int)
+            or self.max_faces < 4
+        ):
+            raise ValueError(
+                f"CoacdConfig.max_faces must be an integer >= 4, got {self.max_faces!r}"
             )
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"CoacdConfig.seed must be a non-negative integer, got {self.seed!r}")
@@ -184,6 +217,32 @@ def _run_coacd(vertices: np.ndarray, faces: np.ndarray, config: CoacdConfig) -> 
     )
 
 
+def within_budget(
+    vertices: np.ndarray, faces: np.ndarray, config: CoacdConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """The mesh CoACD may cut: itself, or simplified to ``config.max_faces`` faces.
+
+    Raises:
+        ValueError: the mesh is over the budget and no simplifier is installed.
+    """
+    if len(faces) <= config.max_faces:
+        return vertices, faces
+    mesh = trimesh.Trimesh(vertices, faces, process=False, validate=False)
+    try:
+        small = mesh.simplify_quadric_decimation(face_count=config.max_faces)
+    except ImportError as err:
+        raise ValueError(
+            f"a component of {len(faces)} faces is over CoACD's face budget "
+            f"(CoacdConfig.max_faces={config.max_faces}; CoACD takes minutes to hours above it) "
+            f"and no mesh simplifier is installed ({err}). Simplify the mesh first "
+            f"(pip install fast_simplification, then trimesh's "
+            f"mesh.simplify_quadric_decimation(face_count={config.max_faces}), or Blender's "
+            f"Decimate), pass collision='hull' for one hull per component, or raise "
+            f"CoacdConfig(max_faces=...) knowing that CoACD may run for a long time"
+        ) from None
+    return np.asarray(small.vertices, dtype=float), np.asarray(small.faces, dtype=np.int64)
+
+
 def _read_cache(path: Path) -> list[np.ndarray] | None:
     try:
         with np.load(path, allow_pickle=False) as data:
@@ -227,6 +286,7 @@ def decompose(
     Returns:
         Convex meshes with outward winding whose union approximates the solid.
     """
+    vertices, faces = within_budget(vertices, faces, config)
     path = cache_root(cache_dir) / f"{cache_key(vertices, faces, config)}.npz"
     hull_points = _read_cache(path) if path.exists() else None
     if hull_points is None:

@@ -13,11 +13,26 @@ from scipy.spatial import ConvexHull, QhullError
 from affsim.objects.geometry import convex_mesh
 
 
+def principal_axes(centred: np.ndarray) -> np.ndarray:
+    """(3, 3) unit principal directions of centred points (k, 3), widest first.
+
+    The thin SVD (``full_matrices=False``): a full one of a (k, 3) array also
+    builds a (k, k) matrix, 1.8 GB for 15k points.  Fewer than three points
+    are padded with zero rows, which changes no direction, so three axes come
+    back for any ``k``.
+    """
+    c = np.asarray(centred, dtype=float).reshape(-1, 3)
+    if len(c) < 3:
+        c = np.concatenate([c, np.zeros((3 - len(c), 3))])
+    _, _, axes = np.linalg.svd(c, full_matrices=False)
+    return axes
+
+
 def is_flat(points: np.ndarray, thickness: float) -> bool:
     """Whether ``points`` (k, 3) lie within ``thickness`` of one plane (or a line)."""
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
     centred = pts - pts.mean(axis=0)
-    _, _, axes = np.linalg.svd(centred, full_matrices=True)
+    axes = principal_axes(centred)
     return bool(np.ptp(centred @ axes[2]) < thickness)
 
 
@@ -30,7 +45,7 @@ def safe_hull(points: np.ndarray, min_thickness: float) -> trimesh.Trimesh:
     """
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
     centred = pts - pts.mean(axis=0)
-    _, _, axes = np.linalg.svd(centred, full_matrices=True)
+    axes = principal_axes(centred)
     spread = np.ptp(centred @ axes.T, axis=0)
     for axis, width in zip(axes, spread, strict=True):
         if width < min_thickness:
