@@ -17,12 +17,20 @@ import trimesh
 
 from affsim import vocab
 from affsim.importers.coacd_cache import DEFAULT_COACD, CoacdConfig, convex_pieces
+from affsim.importers.hulls import principal_axes
 from affsim.importers.placement import DEFAULT_MATERIAL, Placement, check_units, place
 from affsim.importers.repair import RepairedMesh, repair_mesh
 from affsim.importers.sidecar import FaceLabels
 from affsim.objects.labeled import LabeledObject, ParamValue, Part
 
 COLLISIONS = ("coacd", "hull")
+# A plausible imported object, metres: its largest extent after the unit
+# conversion and ``scale``.  Outside it MuJoCo's contacts and the gripper make
+# no sense (1e26 m objects run "unstable" for hundreds of steps, nothing raises).
+MIN_EXTENT_M = 0.005
+MAX_EXTENT_M = 5.0
+MIN_FACES = 4  # the fewest faces that close a solid (a tetrahedron)
+FLAT_RATIO = 1e-6  # thinnest / largest extent at or below which a mesh has no volume
 
 
 def check_collision(collision: str) -> None:
@@ -84,7 +92,9 @@ def build_object(
     if len(labels.face_part) != len(faces):
         raise ValueError(f"{len(labels.face_part)} face labels for a mesh of {len(faces)} faces")
     fixed: RepairedMesh = repair_mesh(vertices, faces)
+    check_solid(fixed)
     verts, where = place(fixed.vertices, category=cat, units=units, scale=scale, up=up)
+    check_extent(verts, where, units, scale)
     face_part = labels.face_part[fixed.face_index]
     default = material or DEFAULT_MATERIAL[cat]
     parts, empty = [], []
@@ -108,6 +118,47 @@ def build_object(
     info: dict[str, ParamValue] = dict(params or {})
     info.update(placement_params(where, fixed))
     return LabeledObject(cat, 0, tuple(parts), info)
+
+
+def check_solid(fixed: RepairedMesh) -> None:
+    """Refuse a mesh that cannot be a solid object: under 4 faces, or flat.
+
+    Raises:
+        ValueError: naming the face count (after repair) or the flatness.
+    """
+    n = len(fixed.faces)
+    if n < MIN_FACES:
+        raise ValueError(
+            f"the mesh has {n} face(s) after repair (degenerate and duplicate faces dropped); "
+            f"an object needs at least {MIN_FACES} faces enclosing a volume"
+        )
+    used = np.asarray(fixed.vertices)[np.unique(fixed.faces)]
+    centred = used - used.mean(axis=0)
+    spread = np.ptp(centred @ principal_axes(centred).T, axis=0)
+    if not spread[-1] > FLAT_RATIO * spread[0]:
+        raise ValueError(
+            f"the mesh is flat: its {len(used)} vertices lie in one plane (or a line; thickness "
+            f"{spread[-1]:.3g} for a largest extent of {spread[0]:.3g} file units), so its hull "
+            "has zero volume; an imported object must be a solid (give a panel its thickness)"
+        )
+
+
+def check_extent(verts: np.ndarray, where: Placement, units: str, scale: float) -> None:
+    """Refuse an object whose size in metres is implausible (5 mm to 5 m).
+
+    Raises:
+        ValueError: naming the extent, the unit and scale used and how to fix them.
+    """
+    largest = float(np.ptp(verts, axis=0).max())
+    if MIN_EXTENT_M <= largest <= MAX_EXTENT_M:
+        return
+    raise ValueError(
+        f"the imported object is {largest:.3g} m across (largest extent after units={units!r}"
+        f" -> {where.units!r}, scale={scale!r}: {where.scale:.3g} m per file unit), outside the "
+        f"plausible {MIN_EXTENT_M * 1000:g} mm to {MAX_EXTENT_M:g} m: pass the mesh's real "
+        "unit (units='m', 'cm' or 'mm'), units='fit' to scale it to its category's typical "
+        "size, or a scale factor (scale=...)"
+    )
 
 
 def placement_params(where: Placement, fixed: RepairedMesh) -> dict[str, ParamValue]:
