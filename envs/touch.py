@@ -67,14 +67,19 @@ class TouchEnv(AffordanceEnv):
 
     ``reward = float(info["success"])``; ``terminated`` is always True.
     ``info["success"]``: the first probe contact is on a part carrying the
-    affordance and the stroke did not start inside geometry.  Named terms in
+    affordance and the stroke did not start inside geometry.  The probe stops
+    at the table (``hit_table``); a stroke that starts below the table top,
+    with the tip inside the object, or in a cavity the object closes on every
+    side (a shut refrigerator) fails with ``start_clear`` False and
+    ``info["start_blocked"]`` naming why (``below_table``, ``inside_object``,
+    ``enclosed``; "" for a clear start).  Named terms in
     ``info["terms"]``: ``in_region``, ``hit_object``, ``hit_table``,
     ``start_clear``.  Also in ``info``: ``part`` (the part touched, "" if
     none), ``contact_position`` (3,) (where the probe tip stopped: the first
     contact, else the end of the sweep), ``distance_to_region`` (m,
     0 on a region part; from the contact, or from the aimed point if nothing
     was touched, to a fixed surface sample of the region), ``travel``,
-    ``aimed_point``, ``direction``, ``blowup``.
+    ``aimed_point``, ``direction``, ``blowup``, ``start_blocked``.
 
     ## Arguments
 
@@ -94,7 +99,10 @@ class TouchEnv(AffordanceEnv):
 
     ## Version History
 
-    * v0: initial release.
+    * v0: initial release.  Fixed within v0 (a validity bug, issue 23): the
+      probe passed through the table, so strokes from under it could reach an
+      object's underside and ``hit_table`` was never true; strokes starting in
+      a shut cavity counted.
     """
 
     task = "touch"
@@ -115,8 +123,8 @@ class TouchEnv(AffordanceEnv):
         res = touch(
             ep.entry.scene, start, direction, max_distance=cfg.touch_standoff + cfg.touch_reach
         )
-        # A first contact at the very start means the stroke began inside something.
-        start_clear = not ((res.hit or res.hit_table) and res.distance <= 1e-4)
+        # A stroke from below the table, inside the object or shut in its cavity.
+        start_clear = not res.start_blocked
         in_region = score_touch(res, ep.affordance)
         success = bool(in_region and start_clear)
         # Where the probe tip stopped: at the first contact, else at the end of the sweep.
@@ -143,6 +151,7 @@ class TouchEnv(AffordanceEnv):
             "aimed_point": point.copy(),
             "direction": direction.copy(),
             "blowup": res.blowup,
+            "start_blocked": res.start_blocked,
         }
 
     def _draw_action(self, scn: mujoco.MjvScene, ep: _Episode) -> None:

@@ -6,9 +6,11 @@ ends up off the table, between the fingers.  Closing ramps the fingers'
 target past closed, so they meet the object at a bounded speed and then
 squeeze at the force limit; an object still resting on the table after the
 lift (headphones hanging from the band) is lifted further, in steps.
-``touch`` sweeps the probe's sphere tip along a ray until its first contact.  Both watch for a physics
-blow-up (NaN, exploding velocity, deep penetration) and report it in the
-result rather than raising.
+``touch`` sweeps the probe's sphere tip along a ray until its first contact
+with the object or the table, and refuses strokes that start where no probe
+could be (below the table top, inside the object, or shut inside one of its
+cavities).  Both watch for a physics blow-up (NaN, exploding velocity, deep
+penetration) and report it in the result rather than raising.
 """
 
 from __future__ import annotations
@@ -25,6 +27,11 @@ from affsim.sim.scene import Scene
 
 MAX_SPEED = 50.0  # m/s or rad/s: any dof faster than this is a blow-up
 MAX_PENETRATION = 0.015  # m: a contact deeper than this is a blow-up
+# Why a touch stroke may not start where it does (TouchResult.start_blocked).
+BELOW_TABLE = "below_table"  # the tip starts below the table top (or in it)
+INSIDE_OBJECT = "inside_object"  # the tip starts overlapping the object's geometry
+ENCLOSED = "enclosed"  # the tip starts in a cavity the object closes on every side
+START_BLOCKED = (BELOW_TABLE, INSIDE_OBJECT, ENCLOSED)
 
 
 @dataclass(frozen=True)
@@ -108,6 +115,9 @@ class TouchResult:
         hit_table: the probe hit the table first.
         distance: distance travelled from the start to the contact (m).
         blowup: "" or what went wrong.
+        start_blocked: "" if the stroke started in free space above the
+            table, else why not (one of :data:`START_BLOCKED`); such a stroke
+            touches nothing that counts.
     """
 
     hit: bool
@@ -115,6 +125,7 @@ class TouchResult:
     hit_table: bool
     distance: float
     blowup: str = ""
+    start_blocked: str = ""
 
 
 def _check_blowup(scene: Scene) -> str:
@@ -279,7 +290,16 @@ def touch(
     """Sweep the probe tip from ``start`` along ``direction`` to its first contact.
 
     The sweep is kinematic (the object does not move while the probe
-    approaches); the first contact is located to 0.1 mm by bisection.
+    approaches); the first object contact is located to 0.1 mm by bisection.
+    The table is static like the probe, so MuJoCo never reports their
+    contact: the sweep stops where the tip sphere meets the table's box,
+    found exactly by a ray test, and a table hit is ``hit_table``.
+
+    A stroke that starts below the table top, with the tip overlapping the
+    object, or in a cavity the object closes on every side (a shut
+    refrigerator) is refused: ``start_blocked`` names why, and ``hit`` is
+    False (``contact`` still says what the tip overlapped, if anything).
+
     ``max_distance`` and ``step`` must be finite and positive: an infinite
     sweep would never end.
     """
@@ -289,6 +309,7 @@ def touch(
     u = np.asarray(direction, dtype=float)
     u = u / np.linalg.norm(u)
     p0 = np.asarray(start, dtype=float)
+    radius = float(m.geom_size[scene.probe_tip][0])
     scene.park_tools()
     # Orient the probe so its shaft trails behind the tip.
     d.mocap_quat[scene.probe_mocap] = mat_to_quat(_frame_z(u))
@@ -304,34 +325,106 @@ def touch(
                 return other, c.pos.copy()
         return None
 
+    table_s = _table_entry(scene, p0, u, radius)
+    blocked = BELOW_TABLE if p0[2] < scene.table_top + radius else ""
+    reach = min(max_distance, table_s)
     lo, hi, found = 0.0, None, None
     s = 0.0
-    while s <= max_distance:
+    while s <= reach:
         found = contact_at(s)
         if found is not None:
             hi = s
             break
         lo = s
         s += step
-    if hi is None:
-        scene.park_tools()
-        return TouchResult(False, None, False, max_distance)
-    while hi - lo > 1e-4:
-        mid = (lo + hi) / 2
-        hit = contact_at(mid)
-        if hit is None:
-            lo = mid
-        else:
-            hi, found = mid, hit
-    geom, pos = found
-    blowup = _check_blowup(scene)
+    if hi is not None and hi > 0.0:
+        while hi - lo > 1e-4:
+            mid = (lo + hi) / 2
+            hit = contact_at(mid)
+            if hit is None:
+                lo = mid
+            else:
+                hi, found = mid, hit
+    blowup = _check_blowup(scene) if hi is not None else ""
     scene.park_tools()
-    part = int(scene.geom_part[geom])
+    part = int(scene.geom_part[found[0]]) if found is not None else -1
+    if not blocked and hi == 0.0 and part >= 0:
+        blocked = INSIDE_OBJECT
+    if not blocked and _enclosed(scene, p0):
+        blocked = ENCLOSED
+    if hi is None:
+        on_table = table_s <= max_distance
+        return TouchResult(
+            False, None, on_table, table_s if on_table else max_distance, "", blocked
+        )
     if part < 0:
-        return TouchResult(False, None, geom == scene.table_geom, hi, blowup)
+        return TouchResult(False, None, found[0] == scene.table_geom, hi, blowup, blocked)
     p = scene.obj.parts[part]
-    c = Contact(pos, part, p.name, tuple(sorted(p.affordances)), -1)
-    return TouchResult(True, c, False, hi, blowup)
+    c = Contact(found[1], part, p.name, tuple(sorted(p.affordances)), -1)
+    return TouchResult(not blocked, c, False, hi, blowup, blocked)
+
+
+def _table_entry(scene: Scene, p0: np.ndarray, u: np.ndarray, radius: float) -> float:
+    """Distance along ``u`` from ``p0`` at which a sphere of ``radius`` meets the table.
+
+    The table's box grown by ``radius`` (exact on its faces, slightly early
+    at its edges); 0 if the sphere starts in it, inf if it never meets it.
+    """
+    g = scene.table_geom
+    centre = scene.model.geom_pos[g]
+    half = scene.model.geom_size[g] + radius
+    lo, hi = centre - half, centre + half
+    t0, t1 = 0.0, np.inf
+    for k in range(3):
+        if abs(u[k]) < 1e-12:
+            if not lo[k] <= p0[k] <= hi[k]:
+                return np.inf
+            continue
+        a, b = (lo[k] - p0[k]) / u[k], (hi[k] - p0[k]) / u[k]
+        t0, t1 = max(t0, min(a, b)), min(t1, max(a, b))
+        if t0 > t1:
+            return np.inf
+    return float(t0)
+
+
+def _ray_directions() -> np.ndarray:
+    """(26, 3) unit vectors towards the faces, edges and corners of a cube."""
+    grid = np.stack(np.meshgrid(*[[-1.0, 0.0, 1.0]] * 3, indexing="ij"), -1).reshape(-1, 3)
+    grid = grid[np.abs(grid).sum(1) > 0]
+    return grid / np.linalg.norm(grid, axis=1, keepdims=True)
+
+
+_RAYS = _ray_directions()
+_OBJECT_GROUP = np.array([0, 0, 0, 1, 0, 0], dtype=np.uint8)  # the object's collision pieces
+
+
+def _enclosed(scene: Scene, point: np.ndarray) -> bool:
+    """Whether the object closes ``point`` in on every side (a shut cavity, or its inside).
+
+    Rays cast from ``point`` in 26 directions against the object's collision
+    pieces: if every one hits, there is no straight way out a probe could
+    have come in by.  The table does not count, so a point under a chair or
+    a table (open to the side or below) is not enclosed.
+    """
+    m, d = scene.model, scene.data
+    n = len(_RAYS)
+    geom = np.full(n, -1, dtype=np.int32)
+    dist = np.full(n, -1.0)
+    mujoco.mj_multiRay(
+        m,
+        d,
+        np.asarray(point, dtype=float),
+        _RAYS.reshape(-1),
+        _OBJECT_GROUP,
+        True,
+        -1,
+        geom,
+        dist,
+        None,
+        n,
+        mujoco.mjMAXVAL,
+    )
+    return bool(np.all(geom >= 0))
 
 
 def _smooth_path(a: np.ndarray, b: np.ndarray):

@@ -268,6 +268,8 @@ class Scene:
         self.finger_bodies = np.array([m.body(b).id for b in grip.FINGERS])
         self.probe_tip = m.geom(grip.PROBE_TIP).id
         self.table_geom = m.geom(TABLE).id
+        # The table is a static box: nothing static (the probe) collides with it in MuJoCo.
+        self.table_top = float(m.geom_pos[self.table_geom][2] + m.geom_size[self.table_geom][2])
         self.cameras = np.array([m.camera(f"sensor/{i}").id for i in range(MAX_CAMERAS)])
         part_index = {p.name: i for i, p in enumerate(self.obj.parts)}
         self.geom_part = np.full(m.ngeom, -1, dtype=np.int64)

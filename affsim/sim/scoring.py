@@ -45,8 +45,15 @@ def score_grasp(result: GraspResult, affordance: str) -> GraspScore:
 
 
 def score_touch(result: TouchResult, affordance: str) -> bool:
-    """Touch-v0's success: the first contact is on a part carrying ``affordance``."""
+    """Touch-v0's success: the first contact is on a part carrying ``affordance``.
+
+    A stroke that started where no probe could be (``result.start_blocked``:
+    below the table, inside the object or shut in one of its cavities) never
+    succeeds.
+    """
     a = vocab.canonical_affordance(affordance, allow_synonyms=False)
+    if result.start_blocked:
+        return False
     return bool(result.hit and result.contact is not None and a in result.contact.affordances)
 
 
