@@ -10,13 +10,19 @@ Shapes are split by shape (never by view or question): within each category
 the shape indices are shuffled with the dataset seed and cut by
 ``split_fractions``.  Every shard is a pure function of (settings, category,
 chunk), written atomically, so an interrupted build resumes by skipping the
-shards that exist.
+shards that exist.  Each shard's sha256 is recorded in the manifest.  On
+resume every existing shard is read back and checked (its manifest checksum
+when a manifest is there, then its content: the expected shapes, array
+lengths, finite points; see :mod:`affsim.dataset.shard`); a bad one is rebuilt
+with a log line naming it.  Shards without a ``build_config.json`` beside
+them are never reused: their settings are unknown.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import multiprocessing
 import time
 from collections import Counter
@@ -29,8 +35,11 @@ from tqdm import tqdm
 import affsim
 from affsim import vocab
 from affsim.dataset.shapes import make_record
-from affsim.io import atomic_path, write_json
+from affsim.dataset.shard import ShardError, file_sha256, read_shard, write_shard
+from affsim.io import write_json
 from affsim.objects import make_object
+
+log = logging.getLogger(__name__)
 
 SPLITS = ("train", "val", "test")
 VIEWS = ("full", "partial")
@@ -165,6 +174,7 @@ def build_shard(cfg: BuildConfig, spec: ShardSpec) -> dict:
         part_names.append("|".join(obj.part_names))
         part_affs.append("|".join(",".join(sorted(p.affordances)) for p in obj.parts))
     arrays = {
+        "category": np.array(spec.category),
         "shape_ids": np.array(ids),
         "object_seeds": np.array(seeds, dtype=np.int64),
         "part_names": np.array(part_names),
@@ -183,29 +193,84 @@ def build_shard(cfg: BuildConfig, spec: ShardSpec) -> dict:
         ]
     for name in fields:
         arrays[name] = np.stack([getattr(r, name) for r in records])
-    write_shard(Path(cfg.out) / spec.relpath, arrays)
-    return {"path": spec.relpath, "split": spec.split, "category": spec.category, "shape_ids": ids}
-
-
-def write_shard(path: Path, arrays: dict[str, np.ndarray]) -> None:
-    """Write one shard's arrays as a compressed npz, atomically."""
-    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
-        np.savez_compressed(fh, **arrays)
+    digest = write_shard(Path(cfg.out) / spec.relpath, arrays)
+    return {
+        "path": spec.relpath,
+        "split": spec.split,
+        "category": spec.category,
+        "shape_ids": ids,
+        "sha256": digest,
+    }
 
 
 def _build_shard_star(args: tuple[BuildConfig, ShardSpec]) -> dict:
     return build_shard(*args)
 
 
-def _summary_of_existing(cfg: BuildConfig, spec: ShardSpec) -> dict:
-    with np.load(Path(cfg.out) / spec.relpath, allow_pickle=False) as z:
-        ids = [str(s) for s in z["shape_ids"]]
-    return {"path": spec.relpath, "split": spec.split, "category": spec.category, "shape_ids": ids}
+def _expected_ids(cfg: BuildConfig, spec: ShardSpec) -> list[str]:
+    return [shape_id(spec.category, object_seed(cfg.seed, spec.category, i)) for i in spec.indices]
+
+
+def _recorded_checksums(out: Path, identity: dict) -> dict[str, str]:
+    """Shard checksums of an earlier manifest of the same settings, by path."""
+    path = out / "manifest.json"
+    try:
+        manifest = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {}
+    if not isinstance(manifest, dict) or manifest.get("config") != identity:
+        return {}
+    return {
+        sh["path"]: sh["sha256"]
+        for sh in manifest.get("shards", [])
+        if isinstance(sh, dict) and isinstance(sh.get("sha256"), str) and "path" in sh
+    }
+
+
+def _summary_of_existing(cfg: BuildConfig, spec: ShardSpec, sha256: str | None) -> dict | None:
+    """The summary of a shard already on disk, or None (logged) if it must be rebuilt."""
+    path = Path(cfg.out) / spec.relpath
+    ids = _expected_ids(cfg, spec)
+    try:
+        arrays = read_shard(path, sha256=sha256, category=spec.category, shape_ids=ids)
+        fields = [f"{v}_points" for v in cfg.views]
+        shapes = {f: arrays[f].shape for f in fields if f in arrays}
+        want = {"full_points": (len(ids), cfg.n_points, 3)}
+        want["partial_points"] = (len(ids), cfg.n_views, cfg.n_points, 3)
+        if sorted(shapes) != sorted(fields) or any(shapes[f] != want[f] for f in fields):
+            raise ShardError(
+                f"dataset shard {path} has clouds {shapes}, the settings ask for "
+                f"{ {f: want[f] for f in fields} }"
+            )
+        if "category" not in arrays:
+            raise ShardError(f"dataset shard {path} has no category entry (an older format)")
+    except ShardError as err:
+        log.warning("rebuilding shard %s: %s", path, err)
+        return None
+    digest = sha256 if sha256 is not None else file_sha256(path)
+    return {
+        "path": spec.relpath,
+        "split": spec.split,
+        "category": spec.category,
+        "shape_ids": ids,
+        "sha256": digest,
+    }
 
 
 def _check_resume(cfg: BuildConfig) -> None:
-    path = Path(cfg.out) / "build_config.json"
+    out = Path(cfg.out)
+    path = out / "build_config.json"
     identity = cfg.identity()
+    if not path.exists():
+        leftovers = sorted(p.name for p in (out / "shards").rglob("*.npz"))
+        if leftovers or (out / "manifest.json").exists():
+            raise ValueError(
+                f"{out} holds dataset files ({len(leftovers)} shards"
+                f"{', a manifest.json' if (out / 'manifest.json').exists() else ''}) but no "
+                "build_config.json, so the settings they were built with are unknown and they "
+                "cannot be reused: delete the folder to rebuild, restore its build_config.json, "
+                "or use a new --out folder"
+            )
     if path.exists():
         old = json.loads(path.read_text())
         if old != identity:
@@ -251,16 +316,25 @@ def build(cfg: BuildConfig, *, progress: bool = True) -> BuildResult:
     """Build (or resume) the dataset described by ``cfg``.
 
     Raises:
-        ValueError: if ``cfg.out`` holds a build with different settings.
+        ValueError: if ``cfg.out`` holds a build with different settings, or
+            shards without the ``build_config.json`` that says which.
     """
     start = time.perf_counter()
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     _check_resume(cfg)
     specs = plan(cfg)
-    done = [s for s in specs if (out / s.relpath).exists()]
-    todo = [s for s in specs if not (out / s.relpath).exists()]
-    summaries = [_summary_of_existing(cfg, s) for s in done]
+    recorded = _recorded_checksums(out, cfg.identity())
+    done, todo, summaries = [], [], []
+    for spec in specs:
+        summary = None
+        if (out / spec.relpath).exists():
+            summary = _summary_of_existing(cfg, spec, recorded.get(spec.relpath))
+        if summary is None:
+            todo.append(spec)
+        else:
+            done.append(spec)
+            summaries.append(summary)
     total = sum(len(s.indices) for s in specs)
     bar = tqdm(
         total=total,

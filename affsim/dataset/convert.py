@@ -20,6 +20,7 @@ from affsim.dataset.affordancenet import AffordanceNetShape, Cloud, read_pickle,
 from affsim.dataset.build import SPLITS, make_manifest, write_shard
 from affsim.dataset.reader import load_manifest
 from affsim.dataset.shapes import SOFT_LEVELS
+from affsim.dataset.shard import read_shard
 from affsim.io import write_json
 
 SHARD_SIZE = 64
@@ -36,8 +37,12 @@ def export_split(
     for sh in manifest["shards"]:
         if sh["split"] != split:
             continue
-        with np.load(Path(root) / sh["path"], allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
+        arrays = read_shard(
+            Path(root) / sh["path"],
+            sha256=sh.get("sha256"),
+            category=sh["category"],
+            shape_ids=sh["shape_ids"],
+        )
         affs = vocab.category_affordances(sh["category"])
         for row, sid in enumerate(arrays["shape_ids"]):
             full = None
@@ -98,6 +103,7 @@ def import_pickles(pickles: Mapping[str, str | Path], out: str | Path) -> dict:
             for c, start in enumerate(range(0, len(shapes), SHARD_SIZE)):
                 chunk = shapes[start : start + SHARD_SIZE]
                 arrays: dict[str, np.ndarray] = {
+                    "category": np.array(cat),
                     "shape_ids": np.array([s.shape_id for s in chunk]),
                     "object_seeds": np.full(len(chunk), -1, dtype=np.int64),
                     "part_names": np.array(["object"] * len(chunk)),
@@ -126,13 +132,14 @@ def import_pickles(pickles: Mapping[str, str | Path], out: str | Path) -> dict:
                     arrays["view_dirs"] = np.zeros((len(chunk), pts.shape[1], 3), dtype=np.float32)
                     views.add("partial")
                 rel = f"shards/{split}/{cat}_{c:03d}.npz"
-                write_shard(out / rel, arrays)
+                digest = write_shard(out / rel, arrays)
                 summaries.append(
                     {
                         "path": rel,
                         "split": split,
                         "category": cat,
                         "shape_ids": [s.shape_id for s in chunk],
+                        "sha256": digest,
                     }
                 )
     identity = {"imported_from": {k: str(v) for k, v in pickles.items()}}

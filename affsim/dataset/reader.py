@@ -19,6 +19,7 @@ import numpy as np
 
 from affsim import instructions, vocab
 from affsim.dataset.build import SPLITS
+from affsim.dataset.shard import read_shard
 
 MIN_REGION_POINTS = 10  # a view that shows fewer points of a region has no item for it
 
@@ -82,10 +83,18 @@ order, so a cache smaller than the split reloads a shard for almost every item
 
 
 class _ShardCache:
-    """Keeps the most recently used shards in memory, up to ``max_bytes``."""
+    """Keeps the most recently used shards in memory, up to ``max_bytes``.
 
-    def __init__(self, root: Path, max_bytes: int = SHARD_CACHE_BYTES) -> None:
+    A shard is checked when loaded (:func:`affsim.dataset.shard.read_shard`):
+    its manifest checksum if recorded, its category and shapes, array lengths
+    and finite points; a bad one raises a ShardError naming the file.
+    """
+
+    def __init__(
+        self, root: Path, entries: list[dict] | None = None, max_bytes: int = SHARD_CACHE_BYTES
+    ) -> None:
         self.root, self.max_bytes = root, max_bytes
+        self._entries = {sh["path"]: sh for sh in entries or []}
         self._data: OrderedDict[str, dict[str, np.ndarray]] = OrderedDict()
         self._bytes = 0
 
@@ -93,8 +102,13 @@ class _ShardCache:
         if relpath in self._data:
             self._data.move_to_end(relpath)
             return self._data[relpath]
-        with np.load(self.root / relpath, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
+        entry = self._entries.get(relpath, {})
+        arrays = read_shard(
+            self.root / relpath,
+            sha256=entry.get("sha256"),
+            category=entry.get("category"),
+            shape_ids=entry.get("shape_ids"),
+        )
         self._data[relpath] = arrays
         self._bytes += sum(a.nbytes for a in arrays.values())
         while self._bytes > self.max_bytes and len(self._data) > 1:
@@ -174,7 +188,7 @@ class _Base:
         )
         self.rng_seed = rng_seed
         self.epoch = 0
-        self._cache = _ShardCache(self.root)
+        self._cache = _ShardCache(self.root, self.manifest["shards"])
         self._index: list[tuple] = []
 
     def _shards(self):
