@@ -16,6 +16,7 @@ folder and renamed into place, so an interrupted save leaves the previous one.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -48,8 +49,27 @@ class CheckpointInfo:
     metrics: dict
 
 
-def build_model(kind: str, model_config: dict, *, device: torch.device | str = "cpu") -> nn.Module:
-    """An untrained model of ``kind`` with the given config (weights to be loaded)."""
+class CorruptCheckpointError(ValueError):
+    """A checkpoint's files disagree with each other or hold non-finite weights."""
+
+
+def build_model(
+    kind: str,
+    model_config: dict,
+    *,
+    device: torch.device | str = "cpu",
+    where: str = "model_config",
+) -> nn.Module:
+    """An untrained model of ``kind`` with the given config (weights to be loaded).
+
+    Args:
+        where: names the config in errors (a checkpoint's config.json).
+
+    Raises:
+        ValueError: an unknown kind, or fields the architecture does not have.
+    """
+    if kind in KINDS:
+        check_model_config(kind, model_config, where=where)
     if kind == "adllm":
         from model.adllm import AdllmConfig, AffordanceLLM
 
@@ -83,10 +103,17 @@ def load_model_state(model: nn.Module, state: dict[str, torch.Tensor], *, what: 
     model.load_state_dict(state, strict=True)
 
 
-def _write_weights(state: dict[str, torch.Tensor], path: Path) -> None:
+def _write_weights(state: dict[str, torch.Tensor], path: Path, kind: str) -> str:
+    """Write the weights; returns their sha256 (recorded in config.json).
+
+    The kind goes into the file's own metadata, so a config whose kind was
+    edited no longer matches its weights.
+    """
     # safetensors' save_file makes its file 0600 whatever the umask; an ordinary
     # open() gives the user's mode, so a released checkpoint is readable by others.
-    path.write_bytes(safetensors_bytes(state))
+    data = safetensors_bytes(state, metadata={"format": FORMAT, "kind": kind})
+    path.write_bytes(data)
+    return hashlib.sha256(data).hexdigest()
 
 
 def save_checkpoint(
@@ -118,7 +145,7 @@ def save_checkpoint(
         state[k] = v.contiguous()
     tmp = make_temp_dir(path.parent, prefix=f".{path.name}.")
     try:
-        _write_weights(state, tmp / "model.safetensors")
+        digest = _write_weights(state, tmp / "model.safetensors", kind)
         if train_state is not None:
             torch.save(train_state, tmp / "train_state.pt")
         config = {
@@ -131,6 +158,7 @@ def save_checkpoint(
             "affordances": list(vocab.AFFORDANCES),
             "categories": list(vocab.CATEGORIES),
             "answer": ANSWER,
+            "weights_sha256": digest,
         }
         (tmp / "config.json").write_text(json.dumps(config, indent=2) + "\n")
         old = path.with_name(f".{path.name}.old")
@@ -170,6 +198,12 @@ def read_info(path: str | Path) -> CheckpointInfo:
         raise ValueError(
             f"{path} was trained with another affordance vocabulary: {config.get('affordances')}"
         )
+    missing = [k for k in ("kind", "model_config", "train_config", "step") if k not in config]
+    if missing:
+        raise ValueError(
+            f"{path / 'config.json'} lacks a field ({', '.join(missing)}): it is damaged or was "
+            "not written by affsim; restore it or retrain"
+        )
     return CheckpointInfo(
         path=path,
         kind=config["kind"],
@@ -180,14 +214,98 @@ def read_info(path: str | Path) -> CheckpointInfo:
     )
 
 
+def _check_weights_file(path: Path) -> None:
+    """The weights are the ones config.json was written with (sha256, kind).
+
+    Checkpoints written before these records existed carry neither and pass.
+    """
+    from safetensors import safe_open
+
+    config = json.loads((path / "config.json").read_text())
+    weights = path / "model.safetensors"
+    expected = config.get("weights_sha256")
+    if expected is not None:
+        digest = hashlib.sha256(weights.read_bytes()).hexdigest()
+        if digest != expected:
+            raise CorruptCheckpointError(
+                f"{weights} does not match its config.json (sha256 {digest[:12]}... != "
+                f"{expected[:12]}...): the file was changed or damaged; restore or retrain it"
+            )
+    try:
+        with safe_open(str(weights), framework="pt") as f:
+            meta = f.metadata() or {}
+    except Exception as exc:  # safetensors raises its own error types for bad headers
+        raise CorruptCheckpointError(
+            f"{weights} is not a readable safetensors file: {exc}"
+        ) from exc
+    if "kind" in meta and meta["kind"] != config.get("kind"):
+        raise CorruptCheckpointError(
+            f"{path / 'config.json'} says kind {config.get('kind')!r} but its weights are "
+            f"{meta['kind']!r}: the config was edited; restore it"
+        )
+
+
+def _config_fields(cls) -> set[str]:
+    import dataclasses
+
+    return {f.name for f in dataclasses.fields(cls)}
+
+
+def check_model_config(kind: str, model_config: dict, *, where: str = "model_config") -> None:
+    """Refuse fields the architecture does not have (a typo or a newer format must not pass).
+
+    Raises:
+        ValueError: naming the unknown fields and the valid ones.
+    """
+    from model.backbones.point_bert import PointBertConfig
+    from model.baselines import BaselineConfig
+    from model.llm import LlmConfig
+    from model.rops import SegmenterConfig
+
+    if not isinstance(model_config, dict):
+        raise ValueError(
+            f"{where}: model_config must be an object, got {type(model_config).__name__}"
+        )
+    if kind == "adllm":
+        from model.adllm import AdllmConfig
+
+        checks = [("model_config", AdllmConfig, model_config)]
+        for key, cls in (
+            ("llm", LlmConfig),
+            ("point_encoder", PointBertConfig),
+            ("segmenter", SegmenterConfig),
+        ):
+            if isinstance(model_config.get(key), dict):
+                checks.append((f"model_config.{key}", cls, model_config[key]))
+    elif kind == "rops":
+        checks = [("model_config", SegmenterConfig, model_config)]
+    else:
+        checks = [("model_config", BaselineConfig, model_config)]
+    for name, cls, d in checks:
+        valid = _config_fields(cls)
+        unknown = sorted(set(d) - valid)
+        if unknown:
+            raise ValueError(
+                f"{where}: unknown {name} fields {unknown} for a {kind} checkpoint (edited, or "
+                f"written by another affsim version); valid: {', '.join(sorted(valid))}"
+            )
+
+
 def load_weights(model: nn.Module, path: str | Path) -> None:
     """Load a checkpoint's weights into a model built from its config (strictly).
 
     Weights stored in float16 (releases) are cast to the model's dtypes.
     """
     path = _resolve(path)
+    _check_weights_file(path)
     device = next(iter(model_state(model).values())).device
     state = load_file(str(path / "model.safetensors"), device=str(device))
+    bad = [k for k, v in state.items() if v.is_floating_point() and not bool(v.isfinite().all())]
+    if bad:
+        raise CorruptCheckpointError(
+            f"{path / 'model.safetensors'}: {len(bad)} weight tensors hold NaN or inf "
+            f"(first: {bad[0]}); the checkpoint is corrupt or training diverged: restore or retrain"
+        )
     reference = model_state(model)
     state = {k: v.to(reference[k].dtype) if k in reference else v for k, v in state.items()}
     load_model_state(model, state, what=f"checkpoint {path}")
@@ -198,7 +316,8 @@ def load_checkpoint(
 ) -> tuple[nn.Module, CheckpointInfo]:
     """Build the model a checkpoint describes and load its weights (strictly)."""
     info = read_info(path)
-    model = build_model(info.kind, info.model_config, device=device)
+    where = str(info.path / "config.json")
+    model = build_model(info.kind, info.model_config, device=device, where=where)
     load_weights(model, info.path)
     return model, info
 
@@ -228,7 +347,7 @@ def release_checkpoint(
     dst.parent.mkdir(parents=True, exist_ok=True)
     tmp = make_temp_dir(dst.parent, prefix=f".{dst.name}.")
     try:
-        _write_weights(state, tmp / "model.safetensors")
+        config["weights_sha256"] = _write_weights(state, tmp / "model.safetensors", config["kind"])
         (tmp / "config.json").write_text(json.dumps(config, indent=2) + "\n")
         if dst.exists():
             shutil.rmtree(dst)

@@ -25,7 +25,14 @@ from safetensors import SafetensorError
 
 from affsim.dataset.affordancenet import check_up_axis, up_rotation
 from model.backbones.ops import farthest_point_sample, gather, knn
-from model.checkpoint import KINDS, CheckpointInfo, build_model, load_weights, read_info
+from model.checkpoint import (
+    KINDS,
+    CheckpointInfo,
+    CorruptCheckpointError,
+    build_model,
+    load_weights,
+    read_info,
+)
 from model.data import normalize_points
 from model.runtime import TEXT_KINDS, ModelRuntime
 
@@ -279,7 +286,7 @@ def _load(path: Path, device: str) -> tuple[torch.nn.Module, CheckpointInfo]:
     if not isinstance(info.model_config, dict):
         raise ValueError(f"{config}: model_config must be an object, got {info.model_config!r}")
     try:
-        model = build_model(info.kind, info.model_config, device=device)
+        model = build_model(info.kind, info.model_config, device=device, where=str(config))
     except TypeError as e:
         raise ValueError(
             f"{config}: its model_config does not describe a {info.kind!r} model ({e}); "
@@ -292,6 +299,8 @@ def _load(path: Path, device: str) -> tuple[torch.nn.Module, CheckpointInfo]:
             f"{info.path / 'model.safetensors'} cannot be read ({e}): the weights file is "
             "corrupt or truncated; re-release or retrain the checkpoint"
         ) from e
+    except CorruptCheckpointError:
+        raise  # already names the file and the fix
     except (KeyError, ValueError) as e:
         msg = e.args[0] if e.args else str(e)
         raise ValueError(

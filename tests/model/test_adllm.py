@@ -84,6 +84,7 @@ def test_inference_without_the_text_loss_gives_the_same_mask(model: AffordanceLL
     assert full.text_loss is not None and fast.text_loss is None
     assert torch.equal(full.mask_logits, fast.mask_logits)
 
+
 def test_masks_depend_on_the_question(model: AffordanceLLM) -> None:
     xyz = _cloud(1)
     a = model(xyz, ["Where do I hold this mug?"]).mask_logits

@@ -141,7 +141,7 @@ def test_checkpoint_of_another_kind_or_architecture(checkpoint: Path) -> None:
             kind="closed_set", model_config=dict(c["model_config"], kind="closed_set")
         ),
     )
-    with pytest.raises(ValueError, match=r"do not fit the 'closed_set' architecture.*missing keys"):
+    with pytest.raises(ValueError, match=r"says kind 'closed_set' but its weights are 'openad'"):
         AffordancePredictor.from_checkpoint(checkpoint)
     _edit(checkpoint, lambda c: c.update(kind="rops"))
     with pytest.raises(
@@ -152,7 +152,7 @@ def test_checkpoint_of_another_kind_or_architecture(checkpoint: Path) -> None:
     with pytest.raises(ValueError, match=r"'pointnet_seg'.*valid kinds: adllm, openad, closed_set"):
         AffordancePredictor.from_checkpoint(checkpoint)
     _edit(checkpoint, lambda c: c.update(kind="openad", model_config={"layers": 12}))
-    with pytest.raises(ValueError, match="model_config does not describe a 'openad' model"):
+    with pytest.raises(ValueError, match=r"unknown model_config fields \['layers'\] for a openad"):
         AffordancePredictor.from_checkpoint(checkpoint)
 
 
@@ -167,9 +167,48 @@ def test_corrupt_checkpoints(checkpoint: Path) -> None:
         AffordancePredictor.from_checkpoint(checkpoint)
     (checkpoint / "config.json").write_text(good)
     weights = checkpoint / "model.safetensors"
-    weights.write_bytes(weights.read_bytes()[:100])
-    with pytest.raises(ValueError, match="corrupt or truncated"):
+    intact = weights.read_bytes()
+    weights.write_bytes(intact[:100])
+    with pytest.raises(ValueError, match=r"does not match its config\.json"):
         AffordancePredictor.from_checkpoint(checkpoint)
+    # Without the recorded sha256 (a legacy checkpoint) truncation is still caught.
+    _edit(checkpoint, lambda c: c.pop("weights_sha256"))
+    with pytest.raises(ValueError, match=r"not a readable safetensors file|corrupt or truncated"):
+        AffordancePredictor.from_checkpoint(checkpoint)
+
+
+def test_bit_flips_nan_weights_and_edited_kinds_are_refused(checkpoint: Path) -> None:
+    from model.checkpoint import CorruptCheckpointError, load_checkpoint
+
+    weights = checkpoint / "model.safetensors"
+    intact = weights.read_bytes()
+    flipped = bytearray(intact)
+    flipped[-5] ^= 0x10  # one bit of the last weight: still finite, still loads
+    weights.write_bytes(bytes(flipped))
+    with pytest.raises(CorruptCheckpointError, match="sha256"):
+        load_checkpoint(checkpoint)
+    # All-NaN weights with a matching record (e.g. a run that diverged).
+    weights.write_bytes(intact)
+    model, info = load_checkpoint(checkpoint)
+    for p in model.parameters():
+        p.data.fill_(float("nan"))
+    nan = save_checkpoint(
+        checkpoint.parent / "nan",
+        model,
+        kind=info.kind,
+        model_config=info.model_config,
+        train_config={},
+        step=1,
+    )
+    with pytest.raises(CorruptCheckpointError, match="NaN or inf"):
+        AffordancePredictor.from_checkpoint(nan)
+    # Legacy checkpoints (no sha256, no kind in the weights' metadata) still load.
+    _edit(checkpoint, lambda c: c.pop("weights_sha256"))
+    load_checkpoint(checkpoint)
+    # A missing kind is a clear error, not KeyError('kind').
+    _edit(checkpoint, lambda c: c.pop("kind"))
+    with pytest.raises(ValueError, match=r"lacks a field \(kind\)"):
+        load_checkpoint(checkpoint)
 
 
 def test_checkpoint_folders_and_files_follow_the_umask(tmp_path: Path) -> None:
