@@ -140,6 +140,7 @@ def run_episode(ep: Episode) -> dict:
         "success": score_touch(res, ep.affordance),
         "planned": True,
         "hit": res.hit,
+        "start_blocked": res.start_blocked,
         "blowup": res.blowup,
     }
 

@@ -337,6 +337,11 @@ def touch(
             break
         lo = s
         s += step
+    if hi is None and lo < reach < max_distance:
+        # The table stops the sweep between two steps: an object resting on it
+        # may still come first, in that last stretch.
+        found = contact_at(reach)
+        hi = reach if found is not None else None
     if hi is not None and hi > 0.0:
         while hi - lo > 1e-4:
             mid = (lo + hi) / 2
@@ -387,11 +392,18 @@ def _table_entry(scene: Scene, p0: np.ndarray, u: np.ndarray, radius: float) -> 
     return float(t0)
 
 
-def _ray_directions() -> np.ndarray:
-    """(26, 3) unit vectors towards the faces, edges and corners of a cube."""
-    grid = np.stack(np.meshgrid(*[[-1.0, 0.0, 1.0]] * 3, indexing="ij"), -1).reshape(-1, 3)
-    grid = grid[np.abs(grid).sum(1) > 0]
-    return grid / np.linalg.norm(grid, axis=1, keepdims=True)
+def _ray_directions(n: int = 512) -> np.ndarray:
+    """(n, 3) unit vectors spread evenly over the sphere (a Fibonacci lattice).
+
+    Dense, because a cavity the probe can reach may open only through a slit
+    (a door swung a few degrees open): 26 directions missed one such opening.
+    """
+    i = np.arange(n) + 0.5
+    polar = np.arccos(1 - 2 * i / n)
+    azimuth = np.pi * (1 + np.sqrt(5.0)) * i
+    return np.stack(
+        [np.cos(azimuth) * np.sin(polar), np.sin(azimuth) * np.sin(polar), np.cos(polar)], axis=1
+    )
 
 
 _RAYS = _ray_directions()
@@ -401,7 +413,7 @@ _OBJECT_GROUP = np.array([0, 0, 0, 1, 0, 0], dtype=np.uint8)  # the object's col
 def _enclosed(scene: Scene, point: np.ndarray) -> bool:
     """Whether the object closes ``point`` in on every side (a shut cavity, or its inside).
 
-    Rays cast from ``point`` in 26 directions against the object's collision
+    Rays cast from ``point`` in 512 directions against the object's collision
     pieces: if every one hits, there is no straight way out a probe could
     have come in by.  The table does not count, so a point under a chair or
     a table (open to the side or below) is not enclosed.

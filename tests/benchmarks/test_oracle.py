@@ -20,3 +20,13 @@ def test_a_closed_dishwasher_asked_contain_is_redrawn() -> None:
     assert redraws == 1
     assert scene.obj.seed == 6 + REDRAW_STRIDE
     assert (scores >= 0.5).sum() >= MIN_VISIBLE_POINTS and len(cloud.points) == 4096
+
+
+def test_oracle_touches_near_the_table_and_through_a_door_ajar_still_succeed() -> None:
+    # Issue 23: the probe now stops at the table and refuses enclosed starts.
+    # Seed 1's knife tip lies just above the table (the table stops the sweep
+    # between two steps); seed 0's refrigerator is reached through a door
+    # only slightly open, a slit that 26 ray directions did not find.
+    for category, affordance in (("Knife", "stab"), ("Refrigerator", "contain")):
+        rec = run_episode(Episode("touch", category, affordance, 1 if category == "Knife" else 0))
+        assert rec["success"] and rec["start_blocked"] == "", (category, rec)
