@@ -46,6 +46,7 @@ from affsim import vocab
 from affsim.dataset.affordancenet import check_up_axis, to_z_up
 from affsim.dataset.build import SPLITS, VIEWS
 from affsim.dataset.reader import load_manifest
+from affsim.dataset.shard import read_shard
 
 MATCH_POINTS = 256  # points per cloud in the Chamfer match (the carry uses every point)
 
@@ -250,8 +251,8 @@ class CategoryPrior:
             )
         points, labels, names = [], [], []
         for sh in shards:
-            with np.load(self.data / sh["path"], allow_pickle=False) as z:
-                arrays = {k: z[k] for k in z.files}
+            # checked: the manifest's checksum (when recorded), category, lengths, finite points
+            arrays = read_shard(self.data / sh["path"], sha256=sh.get("sha256"), category=category)
             for row, sid in enumerate(arrays["shape_ids"]):
                 if "full" in self.views and "full_points" in arrays:
                     points.append(arrays["full_points"][row])
