@@ -97,7 +97,7 @@ def default_prior_data(
                 split_fractions=(1.0, 0.0, 0.0),
                 workers=min(2, os.cpu_count() or 1),  # make demo's budget; shards are independent
             ),
-            progress=False,
+            progress=True,  # a minute or more on 2 cores: show it
         )
     return out
 
