@@ -30,7 +30,9 @@ simplified to that many faces with trimesh's quadric decimation when the
 ``fast_simplification`` package is installed, and refused with a ValueError
 naming the budget otherwise.  CoACD's own effort settings are bounded too:
 ``mcts_iterations`` <= 1000, ``resolution`` <= 50,000 and
-``preprocess_resolution`` <= 200.
+``preprocess_resolution`` <= 200.  And every run is bounded in wall time:
+it runs in a child interpreter that is killed after ``CoacdConfig.timeout_s``
+(600 s by default) with a TimeoutError naming the fixes.
 """
 
 from __future__ import annotations
@@ -39,6 +41,9 @@ import hashlib
 import importlib.metadata
 import json
 import os
+import subprocess
+import sys
+import tempfile
 import warnings
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -55,6 +60,9 @@ MAX_FACES = 20_000  # default CoACD face budget per component (see the module do
 # Upper bounds of CoACD's effort settings: past them one cut takes minutes.
 EFFORT_LIMITS = {"mcts_iterations": 1000, "resolution": 50_000, "preprocess_resolution": 200}
 CACHE_FORMAT = "affsim-coacd-v1"  # bump when the stored layout changes
+# One CoACD run may take minutes on a hard mesh (an open triangle soup); past
+# this it is stopped with an error rather than left to run for hours.
+DEFAULT_TIMEOUT_S = 600.0
 
 # The CoacdConfig fields that change CoACD's output; only these enter the key.
 _COACD_FIELDS = (
@@ -99,6 +107,8 @@ class CoacdConfig:
         max_faces: CoACD's face budget: a component with more faces is
             simplified to this many first (needs ``fast_simplification``),
             else refused with a ValueError.
+        timeout_s: wall-clock bound of one CoACD run (it runs in a child
+            process, killed past this); None runs it in this process, unbounded.
     """
 
     threshold: float = 0.05
@@ -113,8 +123,15 @@ class CoacdConfig:
     convex_tolerance: float = 0.01
     min_thickness: float = 1.0e-3
     max_faces: int = MAX_FACES
+    timeout_s: float | None = DEFAULT_TIMEOUT_S
 
     def __post_init__(self) -> None:
+        if self.timeout_s is not None and not (
+            isinstance(self.timeout_s, int | float) and 0 < self.timeout_s < float("inf")
+        ):
+            raise ValueError(
+                f"CoacdConfig.timeout_s must be a positive number of seconds or None, got {self.timeout_s!r}"
+            )
         if not 0.0 < self.threshold <= 1.0:
             raise ValueError(f"CoacdConfig.threshold must be in (0, 1], got {self.threshold!r}")
         if self.max_convex_hull != -1 and self.max_convex_hull < 1:
@@ -202,6 +219,60 @@ def cache_key(vertices: np.ndarray, faces: np.ndarray, config: CoacdConfig) -> s
 
 
 def _run_coacd(vertices: np.ndarray, faces: np.ndarray, config: CoacdConfig) -> list:
+    """CoACD's pieces [(vertices, faces)], bounded by ``config.timeout_s``."""
+    if config.timeout_s is None:
+        return _run_coacd_here(vertices, faces, config)
+    return _run_coacd_child(vertices, faces, config)
+
+
+def _run_coacd_child(vertices: np.ndarray, faces: np.ndarray, config: CoacdConfig) -> list:
+    # A child interpreter (not a fork: no inherited GL state, and no re-import
+    # of the user's main script as spawn would do) that can be killed on time.
+    # Arrays cross as npz files, never pickles.
+    with tempfile.TemporaryDirectory(prefix="affsim-coacd-") as tmp:
+        src, dst = Path(tmp) / "mesh.npz", Path(tmp) / "pieces.npz"
+        np.savez(src, vertices=np.asarray(vertices, float), faces=np.asarray(faces, np.int64))
+        settings = json.dumps(asdict(replace(config, timeout_s=None)))
+        code = (
+            "import sys; from affsim.importers.coacd_cache import _coacd_child_main; "
+            "_coacd_child_main(*sys.argv[1:])"
+        )
+        try:
+            proc = subprocess.run(
+                [sys.executable, "-c", code, str(src), str(dst), settings],
+                capture_output=True,
+                text=True,
+                timeout=config.timeout_s,
+            )
+        except subprocess.TimeoutExpired:
+            raise TimeoutError(
+                f"CoACD did not finish within {config.timeout_s:g} s on a mesh of {len(faces)} "
+                "faces (a hard or open surface): import it with collision='hull', simplify or "
+                "close the mesh, or raise CoacdConfig.timeout_s"
+            ) from None
+        if proc.returncode != 0:
+            raise RuntimeError(
+                f"CoACD failed on a mesh of {len(faces)} faces (exit {proc.returncode}): "
+                f"{proc.stderr.strip()[-2000:]}"
+            )
+        with np.load(dst, allow_pickle=False) as z:
+            n = int(z["count"])
+            return [(z[f"v{i}"], z[f"f{i}"]) for i in range(n)]
+
+
+def _coacd_child_main(src: str, dst: str, settings: str) -> None:
+    """Entry point of the CoACD child: mesh npz in, pieces npz out."""
+    with np.load(src, allow_pickle=False) as z:
+        vertices, faces = z["vertices"], z["faces"]
+    pieces = _run_coacd_here(vertices, faces, CoacdConfig(**json.loads(settings)))
+    arrays = {"count": np.asarray(len(pieces))}
+    for i, (v, f) in enumerate(pieces):
+        arrays[f"v{i}"] = np.asarray(v, float)
+        arrays[f"f{i}"] = np.asarray(f, np.int64)
+    np.savez(dst, **arrays)
+
+
+def _run_coacd_here(vertices: np.ndarray, faces: np.ndarray, config: CoacdConfig) -> list:
     import coacd  # imported here so that importing affsim never loads its native library
 
     coacd.set_log_level("error")

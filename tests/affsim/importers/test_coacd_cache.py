@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import time
+from dataclasses import replace
 
 import coacd
 import numpy as np
@@ -13,8 +14,9 @@ import trimesh
 from affsim.importers import CoacdConfig, convex_pieces, load_labeled_mesh
 from affsim.importers import coacd_cache as cc
 
-# Fast settings for a tiny mesh: a few pieces, a short tree search.
-FAST = CoacdConfig(max_convex_hull=4, mcts_iterations=30, resolution=500)
+# Fast settings for a tiny mesh: a few pieces, a short tree search; in this
+# process (timeout_s=None), so that the spies below see CoACD's calls.
+FAST = CoacdConfig(max_convex_hull=4, mcts_iterations=30, resolution=500, timeout_s=None)
 
 
 @pytest.fixture
@@ -76,9 +78,7 @@ def test_open_parts_skip_manifold_remeshing(tmp_path, l_shape, monkeypatch) -> N
     convex_pieces(open_l, FAST, tmp_path)
     convex_pieces(l_shape, FAST, tmp_path)
     assert modes == ["off", "auto"]
-    remesh = CoacdConfig(
-        max_convex_hull=4, mcts_iterations=30, resolution=500, open_preprocess="on"
-    )
+    remesh = replace(FAST, open_preprocess="on")
     convex_pieces(open_l, remesh, tmp_path)
     assert modes[-1] == "on"
 
@@ -147,3 +147,20 @@ def test_config_validation_quotes_the_value() -> None:
         CoacdConfig(max_convex_hull=0)
     with pytest.raises(ValueError, match="preprocess_mode must be"):
         CoacdConfig(preprocess_mode="yes")
+
+
+def test_the_bounded_child_run_gives_the_same_pieces(tmp_path, l_shape) -> None:
+    here = cc._run_coacd(l_shape.vertices, l_shape.faces, FAST)
+    child = cc._run_coacd(l_shape.vertices, l_shape.faces, replace(FAST, timeout_s=300))
+    assert len(child) == len(here)
+    for (va, fa), (vb, fb) in zip(here, child, strict=True):
+        assert np.array_equal(np.asarray(va, float), vb) and np.array_equal(np.asarray(fa), fb)
+
+
+def test_a_coacd_run_past_its_timeout_is_stopped_with_the_fixes(l_shape) -> None:
+    # The child interpreter alone takes longer than this to start: CoACD never
+    # finishes in time, and the run must end with an error, not run on.
+    t0 = time.perf_counter()
+    with pytest.raises(TimeoutError, match=r"did not finish within 0.2 s.*collision='hull'"):
+        cc._run_coacd(l_shape.vertices, l_shape.faces, replace(FAST, timeout_s=0.2))
+    assert time.perf_counter() - t0 < 30

@@ -84,7 +84,9 @@ def test_coacd_cuts_the_simplified_mesh_when_a_simplifier_exists(monkeypatch, tm
     monkeypatch.setattr(trimesh.Trimesh, "simplify_quadric_decimation", fake_simplify)
     monkeypatch.setattr(coacd, "run_coacd", fake_coacd)
     sphere = trimesh.creation.icosphere(subdivisions=3)
-    (piece,) = cc.decompose(sphere.vertices, sphere.faces, CoacdConfig(max_faces=500), tmp_path)
+    # In this process (timeout_s=None), where the monkeypatched coacd is.
+    config = CoacdConfig(max_faces=500, timeout_s=None)
+    (piece,) = cc.decompose(sphere.vertices, sphere.faces, config, tmp_path)
     assert seen == [500, 80] and piece.volume > 0
 
 
@@ -95,6 +97,8 @@ def test_coacd_effort_settings_are_bounded() -> None:
         {"resolution": 10**7},
         {"max_faces": 2},
         {"mcts_iterations": True},
+        {"timeout_s": 0},
+        {"timeout_s": float("inf")},
     ):
         with pytest.raises(ValueError, match=next(iter(kwargs))):
             CoacdConfig(**kwargs)
