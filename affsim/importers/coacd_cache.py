@@ -27,7 +27,7 @@ Budget.  CoACD's time grows quickly with the faces it cuts (1344 faces: 54 s;
 an 82k-face sphere did not finish in minutes), and it has no timeout of its
 own.  A component above ``CoacdConfig.max_faces`` (20,000 by default) is first
 simplified to that many faces with trimesh's quadric decimation when the
-``fast_simplification`` package is installed, and refused with a ValueError
+``fast_simplification`` package is installed (a dependency: setup installs it), and refused with a ValueError
 naming the budget otherwise.  CoACD's own effort settings are bounded too:
 ``mcts_iterations`` <= 1000, ``resolution`` <= 50,000 and
 ``preprocess_resolution`` <= 200.  And every run is bounded in wall time:

@@ -102,3 +102,13 @@ def test_coacd_effort_settings_are_bounded() -> None:
     ):
         with pytest.raises(ValueError, match=next(iter(kwargs))):
             CoacdConfig(**kwargs)
+
+
+def test_a_part_over_the_budget_is_simplified_by_the_installed_simplifier() -> None:
+    # fast-simplification is a dependency: an 82k-face sphere (CoACD did not
+    # finish on it in minutes) reaches CoACD at the budget, still closed.
+    sphere = trimesh.creation.icosphere(subdivisions=6)  # 81,920 faces
+    v, f = cc.within_budget(sphere.vertices, sphere.faces, CoacdConfig())
+    assert len(sphere.faces) == 81_920 and len(f) <= cc.MAX_FACES
+    small = trimesh.Trimesh(v, f)
+    assert small.is_watertight and abs(small.volume - sphere.volume) < 0.01 * sphere.volume
