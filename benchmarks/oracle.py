@@ -194,9 +194,25 @@ def main() -> None:
     p.add_argument("--touch-seeds", type=int, default=20)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--categories", default="", help="comma list (default: all)")
-    p.add_argument("--out", type=Path, default=Path("reports/oracle.json"))
+    p.add_argument(
+        "--out", type=Path, default=None, help="records (default reports/oracle[-TASK].json)"
+    )
+    p.add_argument(
+        "--tasks",
+        choices=("both", "grasp", "touch"),
+        default="both",
+        help="one task alone writes its own RESULTS section (oracle-grasp / oracle-touch)",
+    )
     a = p.parse_args()
     cats = tuple(c for c in a.categories.split(",") if c) or vocab.CATEGORIES
+    if a.tasks == "grasp":
+        a.touch_seeds = 0
+    elif a.tasks == "touch":
+        a.grasp_seeds = 0
+    if a.out is None:
+        a.out = Path(
+            "reports/oracle.json" if a.tasks == "both" else f"reports/oracle-{a.tasks}.json"
+        )
     eps = episodes(a.grasp_seeds, a.touch_seeds, cats)
     ctx = multiprocessing.get_context("spawn")
     with ctx.Pool(a.workers) as pool:
@@ -206,21 +222,45 @@ def main() -> None:
     write_json(a.out, records)
     g_md, g_ok = _table(records, "grasp", GRASP_BAR, by_affordance=False)
     t_md, t_ok = _table(records, "touch", TOUCH_BAR, by_affordance=True)
-    body = (
-        f"Grasp: {a.grasp_seeds} seeds per (category, affordance); bar {GRASP_BAR:.0%} per category "
-        f"({'met' if g_ok else 'NOT met everywhere'}).\n\n{g_md}\n\n"
-        f"Touch: {a.touch_seeds} seeds per (category, affordance); bar {TOUCH_BAR:.0%} per pair "
-        f"({'met' if t_ok else 'NOT met everywhere'}).\n\n{t_md}\n\n"
-        f"Per-episode records: `{a.out}`."
-    )
+    parts = []
+    if a.grasp_seeds:
+        parts.append(
+            f"Grasp: {a.grasp_seeds} seeds per (category, affordance); bar {GRASP_BAR:.0%} per "
+            f"category ({'met' if g_ok else 'NOT met everywhere'}).\n\n{g_md}"
+        )
+    if a.touch_seeds:
+        parts.append(
+            f"Touch: {a.touch_seeds} seeds per (category, affordance); bar {TOUCH_BAR:.0%} per "
+            f"pair ({'met' if t_ok else 'NOT met everywhere'}).\n\n{t_md}"
+        )
+    body = "\n\n".join([*parts, f"Per-episode records: `{a.out}`."])
     print(body)
-    cmd = f"python -m benchmarks.oracle --grasp-seeds {a.grasp_seeds} --touch-seeds {a.touch_seeds} --workers {a.workers}"
+    cmd = (
+        f"python -m benchmarks.oracle --grasp-seeds {a.grasp_seeds} "
+        f"--touch-seeds {a.touch_seeds} --workers {a.workers}"
+    )
+    if a.tasks != "both":
+        cmd = f"python -m benchmarks.oracle --tasks {a.tasks} --workers {a.workers}" + (
+            f" --grasp-seeds {a.grasp_seeds}"
+            if a.tasks == "grasp"
+            else f" --touch-seeds {a.touch_seeds}"
+        )
     if a.categories:
         cmd += f" --categories {a.categories}"
-    update_section(
-        "oracle", "Oracle validation: ground-truth regions, partial views, physics", cmd, body
+    name, title = {
+        "both": ("oracle", "Oracle validation: ground-truth regions, partial views, physics"),
+        "grasp": ("oracle-grasp", "Oracle validation, grasps alone"),
+        "touch": ("oracle-touch", "Oracle validation, touches alone"),
+    }[a.tasks]
+    update_section(name, title, cmd, body)
+    print(
+        json.dumps(
+            {
+                "grasp_bar_met": g_ok if a.grasp_seeds else None,
+                "touch_bar_met": t_ok if a.touch_seeds else None,
+            }
+        )
     )
-    print(json.dumps({"grasp_bar_met": g_ok, "touch_bar_met": t_ok}))
 
 
 if __name__ == "__main__":
