@@ -137,3 +137,17 @@ def spec_name(spec: str) -> str:
     if _is_path(module):
         module = Path(module).stem
     return f"{module}.{attr}" if module else attr
+
+
+def predictor_label(predictor: object) -> str:
+    """A predictor object's ``name``, else a one-line repr, else its class name.
+
+    Never a torch module's repr, which is pages long.
+    """
+    name = getattr(predictor, "name", None)
+    if isinstance(name, str) and name:
+        return name
+    text = repr(predictor)
+    if type(predictor).__repr__ is object.__repr__ or "\n" in text or len(text) > 80:
+        return type(predictor).__name__
+    return text

@@ -39,7 +39,7 @@ from tqdm import tqdm
 
 import envs  # noqa: F401  (registers the ids)
 from affsim.io import write_json
-from affsim.plugins import call_factory
+from affsim.plugins import call_factory, predictor_label
 from affsim.sim.scoring import wilson_interval
 from envs.commands import POLICIES
 from envs.episode_log import EpisodeLog
@@ -136,17 +136,6 @@ def _rate(records: list[dict[str, Any]]) -> dict[str, Any]:
     return {"episodes": n, "successes": k, "success_rate": k / n if n else 0.0, "ci95": [lo, hi]}
 
 
-def predictor_label(predictor: object) -> str:
-    """A predictor object's ``name``, else a one-line repr, else its class name."""
-    name = getattr(predictor, "name", None)
-    if isinstance(name, str) and name:
-        return name
-    text = repr(predictor)
-    if type(predictor).__repr__ is object.__repr__ or "\n" in text or len(text) > 80:
-        return type(predictor).__name__
-    return text
-
-
 def _check_predictor(obj: object, what: str) -> Predictor | InformedPredictor:
     # a class has the methods too: a factory left uncalled must not pass as a predictor
     if isinstance(obj, type) or (not isinstance(obj, Predictor) and not is_informed(obj)):
@@ -232,17 +221,19 @@ def _act_all(policy, obs: list[dict], infos: list[dict]) -> tuple[np.ndarray, li
 
 def _header(cfg: EvalConfig) -> dict[str, Any]:
     # what makes the records: a resumed run must match it (episodes and workers change none)
-    return _jsonable(
-        {
-            "env": cfg.env,
-            "policy": cfg.policy,
-            "predictor": cfg.predictor_name,
-            "predictor_kwargs": cfg.predictor_kwargs,
-            "split": cfg.split,
-            "seed": cfg.seed,
-            "env_kwargs": cfg.make_kwargs(),
-        }
-    )
+    return _jsonable({**_settings(cfg), "env_kwargs": cfg.make_kwargs()})
+
+
+def _settings(cfg: EvalConfig) -> dict[str, Any]:
+    """The run's identity as the summary and the records' header state it."""
+    return {
+        "env": cfg.env,
+        "policy": cfg.policy,
+        "predictor": cfg.predictor_name,
+        "predictor_kwargs": cfg.predictor_kwargs,
+        "split": cfg.split,
+        "seed": cfg.seed,
+    }
 
 
 class _Progress:
@@ -406,12 +397,7 @@ def _summarise(cfg: EvalConfig, records: list[dict[str, Any]], seconds: float) -
         by_aff[r["affordance"]].append(r)
     dists = [r["distance_to_region"] for r in records if r.get("distance_to_region") is not None]
     return {
-        "env": cfg.env,
-        "policy": cfg.policy,
-        "predictor": cfg.predictor_name,
-        "predictor_kwargs": cfg.predictor_kwargs,
-        "split": cfg.split,
-        "seed": cfg.seed,
+        **_settings(cfg),
         "workers": cfg.workers,
         "env_kwargs": cfg.make_kwargs(),
         **_rate(records),

@@ -34,7 +34,7 @@ from affsim.dataset.build import SPLITS, VIEWS
 from affsim.dataset.reader import IrasDataset, IrasItem
 from affsim.instructions import INSTRUCTION_SPLITS, STYLES
 from affsim.io import write_json
-from affsim.plugins import call_factory, spec_name
+from affsim.plugins import call_factory, predictor_label, spec_name
 from model.metrics import DEFAULT_THRESHOLD, SegmentationMetrics, SegmentationResult, jsonable
 
 
@@ -122,7 +122,7 @@ class EvalSegConfig:
             return Path(self.checkpoint).stem
         if isinstance(self.predictor, str):
             return spec_name(self.predictor)
-        return _predictor_name(self.predictor)
+        return predictor_label(self.predictor)
 
 
 @dataclass(frozen=True)
@@ -173,18 +173,6 @@ def _check_output(scores: object, shape: tuple[int, int], who: str) -> np.ndarra
             f"[{np.nanmin(s)}, {np.nanmax(s)}]"
         )
     return s.astype(np.float32)
-
-
-def _predictor_name(predictor: object) -> str:
-    # its own name ("kind:checkpoint") or a short repr ("RandomPredictor(seed=0)"); never a
-    # torch module's repr, which is pages long
-    name = getattr(predictor, "name", None)
-    if isinstance(name, str) and name:
-        return name
-    text = repr(predictor)
-    if type(predictor).__repr__ is object.__repr__ or "\n" in text or len(text) > 80:
-        return type(predictor).__name__
-    return text
 
 
 _RECORD_METRICS = ("iou", "precision", "recall", "ap", "auc", "aiou", "sim", "mae")
@@ -305,7 +293,7 @@ def evaluate_predictor(
         {**m, **{k: float(per[k][i]) for k in _RECORD_METRICS}} for i, m in enumerate(meta)
     )
     settings = {
-        "predictor": _predictor_name(predictor),
+        "predictor": predictor_label(predictor),
         "data": str(getattr(dataset, "root", "")) or None,
         "split": getattr(dataset, "split", None),
         "views": list(getattr(dataset, "views", ())) or None,

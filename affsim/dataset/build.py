@@ -194,13 +194,7 @@ def build_shard(cfg: BuildConfig, spec: ShardSpec) -> dict:
     for name in fields:
         arrays[name] = np.stack([getattr(r, name) for r in records])
     digest = write_shard(Path(cfg.out) / spec.relpath, arrays)
-    return {
-        "path": spec.relpath,
-        "split": spec.split,
-        "category": spec.category,
-        "shape_ids": ids,
-        "sha256": digest,
-    }
+    return _manifest_entry(spec, ids, digest)
 
 
 def _build_shard_star(args: tuple[BuildConfig, ShardSpec]) -> dict:
@@ -248,13 +242,7 @@ def _summary_of_existing(cfg: BuildConfig, spec: ShardSpec, sha256: str | None) 
         log.warning("rebuilding shard %s: %s", path, err)
         return None
     digest = sha256 if sha256 is not None else file_sha256(path)
-    return {
-        "path": spec.relpath,
-        "split": spec.split,
-        "category": spec.category,
-        "shape_ids": ids,
-        "sha256": digest,
-    }
+    return _manifest_entry(spec, ids, digest)
 
 
 def _check_resume(cfg: BuildConfig) -> None:
@@ -357,3 +345,14 @@ def build(cfg: BuildConfig, *, progress: bool = True) -> BuildResult:
     manifest = make_manifest(cfg.identity(), cfg.seed, list(cfg.views), summaries, "procedural")
     write_json(out / "manifest.json", manifest)
     return BuildResult(out, manifest, len(todo), len(done), time.perf_counter() - start)
+
+
+def _manifest_entry(spec: ShardSpec, ids: list[str], digest: str) -> dict:
+    """A shard's row in the manifest (written after a build or a checked resume)."""
+    return {
+        "path": spec.relpath,
+        "split": spec.split,
+        "category": spec.category,
+        "shape_ids": ids,
+        "sha256": digest,
+    }
