@@ -12,7 +12,7 @@ setup:
 	@bash scripts/setup.sh
 
 demo: setup
-	$(PY) -m benchmarks.demo --out reports/demo
+	$(PY) -m affsim.benchmarks.demo --out reports/demo
 
 test: setup
 	$(VENV)/bin/ruff check .
@@ -27,7 +27,7 @@ lint: setup
 	$(VENV)/bin/ruff check .
 
 bench: setup
-	$(PY) -m benchmarks.objects
+	$(PY) -m affsim.benchmarks.objects
 
 clean:
 	rm -rf $(VENV) reports .pytest_cache

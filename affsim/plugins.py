@@ -7,7 +7,7 @@ factory spec and call it.  The module part is either
   ``./mypred.py:Factory`` or ``/abs/path/mypred.py:Factory``, relative to the
   current directory; the file is loaded under its own name, and its folder is
   put at the *end* of ``sys.path`` so that it can import its neighbours; or
-* a dotted module name (``mypred:Factory``, ``benchmarks.references:whole_object``),
+* a dotted module name (``mypred:Factory``, ``affsim.benchmarks.references:whole_object``),
   found on ``sys.path`` and then in the current directory.  A console script's
   ``sys.path`` does not hold the current directory, which is why ``affsim``
   run beside ``mypred.py`` used to fail; it is appended, never prepended, so a

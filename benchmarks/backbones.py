@@ -1,6 +1,6 @@
 """Point backbone speed: forward and forward+backward time and parameter counts.
 
-Run: ``python -m benchmarks.backbones [--batch 8] [--points 2048] [--repeats 2]
+Run: ``python -m affsim.benchmarks.backbones [--batch 8] [--points 2048] [--repeats 2]
 [--threads 1 2]``.  Each network (the Point-BERT token encoder, the three dense
 backbones with default configs, and the Point Transformer with attention at full
 resolution as in the paper) runs on one fixed random cloud batch; forward is
@@ -20,10 +20,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import torch
+from affsim.benchmarks.results import update_section
+from affsim.model.backbones import BACKBONES, PointBertEncoder, build_backbone
 from torch import nn
-
-from benchmarks.results import update_section
-from model.backbones import BACKBONES, PointBertEncoder, build_backbone
 
 # Benchmarked networks: registry names, plus Point-BERT and the Point
 # Transformer with attention at full resolution (the paper's layout).
@@ -172,7 +171,7 @@ def main() -> None:
     update_section(
         "backbones",
         "Point backbones: speed and size",
-        f"python -m benchmarks.backbones --batch {cfg.batch} --points {cfg.points} "
+        f"python -m affsim.benchmarks.backbones --batch {cfg.batch} --points {cfg.points} "
         f"--repeats {cfg.repeats} --threads {threads}",
         md,
     )

@@ -1,6 +1,6 @@
 """CoACD cost of importing a mesh: first load versus a load from the cache.
 
-Run: ``python -m benchmarks.coacd [--meshes annulus torus mug-body] [--repeats 3]``.
+Run: ``python -m affsim.benchmarks.coacd [--meshes annulus torus mug-body] [--repeats 3]``.
 Each mesh is written to a temporary PLY with a one-part JSON sidecar and
 imported twice with ``load_labeled_mesh`` into an empty cache folder: the
 first load runs CoACD (default :class:`~affsim.importers.CoacdConfig`), the
@@ -21,10 +21,10 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
+from affsim.benchmarks.results import update_section
 
 from affsim.importers import CoacdConfig, load_labeled_mesh
 from affsim.importers.coacd_cache import DEFAULT_COACD
-from benchmarks.results import update_section
 
 MESHES = ("annulus", "torus", "mug-body")
 
@@ -119,7 +119,7 @@ def main() -> None:
     update_section(
         "coacd",
         "Mesh import: CoACD first load vs cached load",
-        f"python -m benchmarks.coacd --meshes {' '.join(cfg.meshes)} --repeats {cfg.repeats}",
+        f"python -m affsim.benchmarks.coacd --meshes {' '.join(cfg.meshes)} --repeats {cfg.repeats}",
         md,
     )
 

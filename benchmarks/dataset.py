@@ -1,6 +1,6 @@
 """Dataset build rate (shapes/s, full and partial views) and size on disk.
 
-Run: ``python -m benchmarks.dataset [--shapes-per-category N]``.  Builds the
+Run: ``python -m affsim.benchmarks.dataset [--shapes-per-category N]``.  Builds the
 same shapes twice into temporary folders, once with full views only and once
 with full + 4 partial views, in one process, and reports shapes per second
 and megabytes per 1,000 shapes.
@@ -13,9 +13,10 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from affsim.benchmarks.results import update_section
+
 from affsim import vocab
 from affsim.dataset.build import BuildConfig, build
-from benchmarks.results import update_section
 
 
 @dataclass(frozen=True)
@@ -71,7 +72,7 @@ def main() -> None:
     ]
     md = "\n".join(lines)
     print(md)
-    cmd = f"python -m benchmarks.dataset --shapes-per-category {a.shapes_per_category} --workers {a.workers}"
+    cmd = f"python -m affsim.benchmarks.dataset --shapes-per-category {a.shapes_per_category} --workers {a.workers}"
     update_section("dataset", "Dataset build rate and size on disk", cmd, md)
 
 

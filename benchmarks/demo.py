@@ -9,7 +9,7 @@ pair) when they are present.  Writes a report
 folder (``index.md`` with the tables, PNG pictures of predicted vs true
 regions and of executed grasps) and prints the tables.
 
-Run: ``python -m benchmarks.demo [--out reports/demo]`` (``make demo``).
+Run: ``python -m affsim.benchmarks.demo [--out reports/demo]`` (``make demo``).
 """
 
 from __future__ import annotations
@@ -20,10 +20,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from affsim.benchmarks import real_shapes, segmentation, tasks
 from tqdm import tqdm
 
 from affsim.io import atomic_path, write_text
-from benchmarks import real_shapes, segmentation, tasks
 
 
 @dataclass(frozen=True)
@@ -76,9 +76,9 @@ def region_pictures(cfg: DemoConfig, data: Path, predictors: dict, out: Path) ->
 def grasp_pictures(cfg: DemoConfig, predictor, out: Path) -> list[tuple[Path, dict]]:
     """Grasp-v0 episodes played by the 3D-ADLLM-guided planner, rendered after the grasp."""
     import gymnasium as gym
+    from affsim.envs.policies import PredictorPolicy
 
-    import envs  # noqa: F401  (registers the ids)
-    from envs.policies import PredictorPolicy
+    from affsim import envs  # noqa: F401  (registers the ids)
 
     env = gym.make(
         "affsim/Grasp-v0", render_mode="rgb_array", split="test", instruction_split="paraphrase"
@@ -141,8 +141,8 @@ def run(cfg: DemoConfig) -> Path:
         "",
         f"Default models from `model/checkpoints`, held-out procedural objects; "
         f"{time.perf_counter() - t0:.0f} s on this machine.  Small samples: the "
-        "confidence intervals are wide; `python -m benchmarks.segmentation` and "
-        "`python -m benchmarks.tasks` run the full suites.",
+        "confidence intervals are wide; `python -m affsim.benchmarks.segmentation` and "
+        "`python -m affsim.benchmarks.tasks` run the full suites.",
         "",
         f"The procedural object library: [{objects_index.relative_to(out)}]({objects_index.relative_to(out)}).",
         "",

@@ -1,6 +1,6 @@
 """Environment throughput: episodes per second, one process vs AsyncVectorEnv(2).
 
-Run: ``python -m benchmarks.envs [--episodes 40] [--workers 2]``.
+Run: ``python -m affsim.benchmarks.envs [--episodes 40] [--workers 2]``.
 
 Episode ``i`` is ``reset(seed=i)`` and one step with a random action drawn
 from ``default_rng(i)``, in both modes, so both run exactly the same
@@ -14,7 +14,7 @@ point cloud, and the physics of the action.  Two settings per env:
   visited once before timing, so every scene comes from the per-env cache and
   a reset only resets the state).
 
-The vector env is ``envs.make_vec`` (spawned workers) with explicit seeds per
+The vector env is ``affsim.envs.make_vec`` (spawned workers) with explicit seeds per
 batch, so both modes run exactly the same episodes (seeds 0..n-1); its
 start-up is not timed.  Both processes compete for the same 2 cores, and
 rendering is software (Mesa EGL), so the ratio depends heavily on what else
@@ -29,10 +29,10 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from affsim.benchmarks.results import update_section
+from affsim.envs.config import EnvConfig
 
-import envs
-from benchmarks.results import update_section
-from envs.config import EnvConfig
+from affsim import envs
 
 _DEFAULTS = EnvConfig()
 
@@ -114,7 +114,7 @@ def main() -> None:
         "2 cores, so load from other processes lowers the ratio).\n\n" + "\n".join(lines)
     )
     print(body)
-    cmd = f"python -m benchmarks.envs --episodes {a.episodes} --workers {a.workers}"
+    cmd = f"python -m affsim.benchmarks.envs --episodes {a.episodes} --workers {a.workers}"
     update_section("envs", "Environments: episodes per second", cmd, body)
 
 

@@ -1,6 +1,6 @@
 """Object library throughput: objects built and sampled (2048 points) per second.
 
-Run: ``python -m benchmarks.objects [--seeds N]``.  Each object is built from
+Run: ``python -m affsim.benchmarks.objects [--seeds N]``.  Each object is built from
 scratch (``make_object``) and sampled once; build and sample times are
 reported separately and together, per category.
 """
@@ -12,11 +12,11 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from affsim.benchmarks.results import update_section
 from tqdm import tqdm
 
 from affsim import vocab
 from affsim.objects import make_object
-from benchmarks.results import update_section
 
 
 @dataclass(frozen=True)
@@ -90,7 +90,7 @@ def main() -> None:
     update_section(
         "objects",
         "Object library: objects built and sampled per second",
-        f"python -m benchmarks.objects --seeds {cfg.seeds}",
+        f"python -m affsim.benchmarks.objects --seeds {cfg.seeds}",
         md,
     )
 

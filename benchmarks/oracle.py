@@ -1,6 +1,6 @@
 """Oracle validation: ground-truth regions on partial-view clouds -> physical success.
 
-Run: ``python -m benchmarks.oracle [--grasp-seeds 50] [--touch-seeds 20] [--workers 2]``.
+Run: ``python -m affsim.benchmarks.oracle [--grasp-seeds 50] [--touch-seeds 20] [--workers 2]``.
 
 For each episode an object is placed at a random pose on the table, observed
 by the point-cloud sensor (3 cameras in the upper hemisphere: a partial view),
@@ -29,6 +29,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from affsim.benchmarks.results import update_section
+from affsim.envs.config import EnvConfig
 from tqdm import tqdm
 
 from affsim import vocab
@@ -39,8 +41,6 @@ from affsim.sim.primitives import grasp, touch
 from affsim.sim.scene import Scene
 from affsim.sim.scoring import score_grasp, score_touch, wilson_interval
 from affsim.sim.sensors import PointCloudSensor
-from benchmarks.results import update_section
-from envs.config import EnvConfig
 
 # The liftable categories and their grasp-type affordances.
 GRASP_PAIRS: dict[str, tuple[str, ...]] = {
@@ -236,11 +236,11 @@ def main() -> None:
     body = "\n\n".join([*parts, f"Per-episode records: `{a.out}`."])
     print(body)
     cmd = (
-        f"python -m benchmarks.oracle --grasp-seeds {a.grasp_seeds} "
+        f"python -m affsim.benchmarks.oracle --grasp-seeds {a.grasp_seeds} "
         f"--touch-seeds {a.touch_seeds} --workers {a.workers}"
     )
     if a.tasks != "both":
-        cmd = f"python -m benchmarks.oracle --tasks {a.tasks} --workers {a.workers}" + (
+        cmd = f"python -m affsim.benchmarks.oracle --tasks {a.tasks} --workers {a.workers}" + (
             f" --grasp-seeds {a.grasp_seeds}"
             if a.tasks == "grasp"
             else f" --touch-seeds {a.touch_seeds}"

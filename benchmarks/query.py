@@ -1,6 +1,6 @@
 """Query speed of the trained defaults: one question about one 4096-point cloud.
 
-Run: ``python -m benchmarks.query [--repeats 10] [--threads 1 2]``.
+Run: ``python -m affsim.benchmarks.query [--repeats 10] [--threads 1 2]``.
 
 The cloud is a sensor-like partial view of a procedural Mug (the envs'
 default of 4096 points); each predictor answers one question per call
@@ -22,8 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
-
-from benchmarks.results import update_section
+from affsim.benchmarks.results import update_section
 
 ROOT = Path(__file__).resolve().parents[1]
 CHECKPOINTS = ROOT / "model" / "checkpoints"
@@ -71,7 +70,7 @@ def time_predictor(predictor, cloud: np.ndarray, repeats: int) -> float:
 
 
 def run(cfg: QueryBenchConfig) -> list[dict]:
-    from model.predictor import AffordancePredictor
+    from affsim.model.predictor import AffordancePredictor
 
     cloud = query_cloud(cfg.points)
     rows = []
@@ -101,7 +100,7 @@ def run(cfg: QueryBenchConfig) -> list[dict]:
         update_section(
             "query-speed",
             "Query speed of the trained defaults",
-            "python -m benchmarks.query " + f"--repeats {cfg.repeats}",
+            "python -m affsim.benchmarks.query " + f"--repeats {cfg.repeats}",
             body,
         )
     return rows

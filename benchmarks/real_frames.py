@@ -1,6 +1,6 @@
 """Frame probe on the real shapes: does a model's mask follow a part's shape or its place in the frame?
 
-Run: ``python -m benchmarks.real_frames [--questions 4]``.
+Run: ``python -m affsim.benchmarks.real_frames [--questions 4]``.
 
 The real-shape suite (``benchmarks/real_shapes.py``) reads every file as it
 is stored (y up).  This probe asks the same (shape, affordance) pairs, with
@@ -21,10 +21,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
-
-from affsim.io import write_json, write_text
-from benchmarks.real_shapes import (
+from affsim.benchmarks.real_shapes import (
     KNIFE_GRASP,
     REAL_DIR,
     ROOT,
@@ -33,7 +30,10 @@ from benchmarks.real_shapes import (
     pair_questions,
     summarise,
 )
-from benchmarks.results import update_section
+from affsim.benchmarks.results import update_section
+from tqdm import tqdm
+
+from affsim.io import write_json, write_text
 
 UPSIDE_DOWN = np.diag([1.0, -1.0, -1.0]).astype(np.float32)  # 180 degrees about x: a rotation
 FRAMES: tuple[tuple[str, str, np.ndarray | None], ...] = (
@@ -71,7 +71,7 @@ def frame_shape(shape, rotation: np.ndarray | None):
 def run(cfg: FramesConfig, *, predictors_for=None, progress: bool = True) -> dict:
     """Mean IoU per frame and model; ``predictors_for(up_axis)`` -> {name: predictor}."""
     if predictors_for is None:
-        from benchmarks import segmentation
+        from affsim.benchmarks import segmentation
 
         def predictors_for(up_axis: str) -> dict:
             found = segmentation.models(cfg.checkpoints, up_axis=up_axis)
@@ -110,7 +110,7 @@ def run(cfg: FramesConfig, *, predictors_for=None, progress: bool = True) -> dic
         update_section(
             "real-frames",
             "Real shapes in other frames (evaluation only)",
-            f"python -m benchmarks.real_frames --questions {cfg.questions_per_pair}",
+            f"python -m affsim.benchmarks.real_frames --questions {cfg.questions_per_pair}",
             md,
         )
     return result

@@ -1,7 +1,7 @@
 """Real-shape suite: every checkpoint and reference on real 3D AffordanceNet shapes.
 
-Run: ``python -m benchmarks.real_shapes [--dir DIR]`` (or
-``python -m benchmarks.segmentation --real [DIR]``).
+Run: ``python -m affsim.benchmarks.real_shapes [--dir DIR]`` (or
+``python -m affsim.benchmarks.segmentation --real [DIR]``).
 
 The folder holds npz files in the layout of ``../shared/data/real/README.md``:
 ``xyz`` (N, 3) float32 in the dataset's own frame (centred, unit sphere, **y
@@ -33,11 +33,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from affsim.benchmarks.results import update_section
 from tqdm import tqdm
 
 from affsim import instructions, vocab
 from affsim.io import write_json, write_text
-from benchmarks.results import update_section
 
 ROOT = Path(__file__).resolve().parents[1]
 REAL_DIR = ROOT.parent / "shared" / "data" / "real" / "affordancenet"
@@ -114,7 +114,7 @@ def load_shapes(folder: str | Path) -> list[RealShape]:
 
 def pair_questions(category: str, affordance: str, limit: int = 0) -> tuple[str, ...]:
     """The open-set and paraphrase questions of a pair (``limit`` > 0: that many, evenly spaced)."""
-    from model.data import evenly_spaced
+    from affsim.model.data import evenly_spaced
 
     pool: list[str] = []
     for split in QUESTION_SPLITS:
@@ -129,8 +129,8 @@ def pair_ious(
     predictor, shape: RealShape, affordance: str, questions: tuple[str, ...], batch_size: int = 8
 ) -> np.ndarray:
     """IoU of each question's mask with the pair's region, at :data:`THRESHOLD`."""
-    from model.evaluation import predict_items
-    from model.metrics import confusion_counts, iou
+    from affsim.model.evaluation import predict_items
+    from affsim.model.metrics import confusion_counts, iou
 
     gt = shape.labels[:, vocab.AFFORDANCE_INDEX[affordance]]
     out = []
@@ -192,7 +192,7 @@ def summarise(pairs: list[dict], methods: list[str]) -> dict[str, dict]:
 
 def run(cfg: RealConfig, *, predictors: dict | None = None, progress: bool = True) -> dict:
     """Evaluate every checkpoint and reference on the real shapes; write JSON, markdown, RESULTS."""
-    from benchmarks import segmentation
+    from affsim.benchmarks import segmentation
 
     shapes = load_shapes(cfg.folder)
     if predictors is None:
@@ -243,7 +243,7 @@ def run(cfg: RealConfig, *, predictors: dict | None = None, progress: bool = Tru
     md = to_markdown(result)
     write_text(out / "real_shapes.md", md)
     if cfg.results:
-        cmd = "python -m benchmarks.segmentation --real"
+        cmd = "python -m affsim.benchmarks.segmentation --real"
         if cfg.questions_per_pair:
             cmd += f" --real-questions {cfg.questions_per_pair}"
         update_section("real_shapes", "Real 3D AffordanceNet shapes (evaluation only)", cmd, md)

@@ -1,22 +1,22 @@
 """The informed references every suite reports beside the models, and their training data.
 
-Whole object and Category prior (:mod:`model.priors`) are *told* each query's
+Whole object and Category prior (:mod:`affsim.model.priors`) are *told* each query's
 true category and asked affordance (never its question), so a model must beat
 them by reading the question.  This module is what the segmentation suite
-(:mod:`benchmarks.segmentation`), the real-shape suite and the task suite
-(:mod:`benchmarks.tasks`) share: which categories the default models were
+(:mod:`affsim.benchmarks.segmentation`), the real-shape suite and the task suite
+(:mod:`affsim.benchmarks.tasks`) share: which categories the default models were
 trained on, which dataset the category prior carries labels from by default
 (:func:`default_prior_data`), the two references themselves
 (:func:`references`), and ``module:factory`` entries for
 ``affsim eval-policy --policy predictor --predictor ...``::
 
     affsim eval-policy --env affsim/Touch-v0 --policy predictor \\
-        --predictor benchmarks.references:whole_object
+        --predictor affsim.benchmarks.references:whole_object
     affsim eval-policy --env affsim/Grasp-v0 --policy predictor \\
-        --predictor benchmarks.references:category_prior --predictor-kwargs '{"data": "DIR"}'
+        --predictor affsim.benchmarks.references:category_prior --predictor-kwargs '{"data": "DIR"}'
 
-(``envs.policies.PredictorPolicy`` hands them the reset ``info``'s
-``category`` and ``affordance``: :class:`envs.predictor.InformedPredictor`.)
+(``affsim.envs.policies.PredictorPolicy`` hands them the reset ``info``'s
+``category`` and ``affordance``: :class:`affsim.envs.predictor.InformedPredictor`.)
 """
 
 from __future__ import annotations
@@ -104,7 +104,7 @@ def default_prior_data(
 
 def default_real_dir() -> Path | None:
     """The real 3D AffordanceNet shapes' folder if it is here (the suites' default), else None."""
-    from benchmarks.real_shapes import REAL_DIR
+    from affsim.benchmarks.real_shapes import REAL_DIR
 
     return REAL_DIR if REAL_DIR.is_dir() else None
 
@@ -123,7 +123,7 @@ def prior_categories(
     """
     cats = set(categories or trained_categories(checkpoints))
     if real_dir is not None and Path(real_dir).is_dir():
-        from benchmarks.real_shapes import load_shapes
+        from affsim.benchmarks.real_shapes import load_shapes
 
         cats |= {s.category for s in load_shapes(real_dir)}
     return tuple(sorted(cats))
@@ -150,7 +150,7 @@ def resolve_prior_data(
 
 def references(prior_data: str | Path, *, up_axis: str = "z") -> dict[str, object]:
     """The informed references: Whole object and the Category prior on ``prior_data``."""
-    from model.priors import CategoryPrior, WholeObject
+    from affsim.model.priors import CategoryPrior, WholeObject
 
     return {
         "Whole object": WholeObject(),
@@ -160,7 +160,7 @@ def references(prior_data: str | Path, *, up_axis: str = "z") -> dict[str, objec
 
 def whole_object():
     """The Whole object reference (a ``module:factory`` for ``affsim eval-policy``)."""
-    from model.priors import WholeObject
+    from affsim.model.priors import WholeObject
 
     return WholeObject()
 
@@ -174,6 +174,6 @@ def category_prior(data: str = "", up_axis: str = "z"):
             3D-ADLLM's categories and the real shapes').
         up_axis: the queried clouds' up axis (the envs' clouds are z up).
     """
-    from model.priors import CategoryPrior
+    from affsim.model.priors import CategoryPrior
 
     return CategoryPrior(resolve_prior_data(data, real_dir=default_real_dir()), up_axis=up_axis)

@@ -1,6 +1,6 @@
 """RL baselines: PPO with a small PointNet on Touch-v0 and GraspControl-v0, vs a random policy.
 
-Run: ``python -m benchmarks.rl [--seed 0] [--touch-steps 1024] [--grasp-steps 10240]``
+Run: ``python -m affsim.benchmarks.rl [--seed 0] [--touch-steps 1024] [--grasp-steps 10240]``
 (20 minutes measured on the 2 cores while other work loaded them; budgets are
 env steps).
 
@@ -42,6 +42,10 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch
+from affsim.benchmarks.results import RESULTS, update_section
+from affsim.envs.actions import WORKSPACE_MARGIN, WORKSPACE_SCALE
+from affsim.envs.grasp_control import GRIPPER_KEYS
+from affsim.envs.wrappers import EncodeInstruction
 from gymnasium import spaces
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
@@ -50,13 +54,9 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 from torch import nn
 from tqdm import tqdm
 
-import envs
+from affsim import envs
 from affsim.io import atomic_path, write_json
 from affsim.sim.scoring import wilson_interval
-from benchmarks.results import RESULTS, update_section
-from envs.actions import WORKSPACE_MARGIN, WORKSPACE_SCALE
-from envs.grasp_control import GRIPPER_KEYS
-from envs.wrappers import EncodeInstruction
 
 CONTROL_ID = "affsim/GraspControl-v0"
 # Small, cached episodes: two categories with both tasks, few objects per split
@@ -99,7 +99,7 @@ RUNS: dict[str, Run] = {
 
 @dataclass(frozen=True)
 class RLConfig:
-    """``python -m benchmarks.rl``."""
+    """``python -m affsim.benchmarks.rl``."""
 
     seed: int = 0  # seeds PPO (torch, numpy), the training envs and the random policy
     touch_steps: int = 1024  # env steps (= episodes) of training on Touch-v0
@@ -182,7 +182,7 @@ class PointNetExtractor(BaseFeaturesExtractor):
     """PointNet features of an affsim observation: points [+ scores] [+ gripper state].
 
     Per point: its position in the episode's workspace frame (the cloud's box
-    grown as in :class:`envs.actions.Workspace`, so it matches the action
+    grown as in :class:`affsim.envs.actions.Workspace`, so it matches the action
     coordinates of Touch-v0), with a gripper also its offset from the TCP
     (``/ REL_SCALE``), with scores also its score.  A shared MLP, then max
     pooling (and, with scores, a score-weighted mean: the region's own
@@ -453,7 +453,7 @@ def command(cfg: RLConfig) -> str:
         args.append(f"--evals {cfg.evals}")
     if cfg.runs != default.runs:
         args.append(f"--runs {','.join(cfg.runs)}")
-    return "python -m benchmarks.rl " + " ".join(args)
+    return "python -m affsim.benchmarks.rl " + " ".join(args)
 
 
 def _rate(s: int, n: int) -> str:

@@ -1,18 +1,18 @@
 """Segmentation suite: 3D-ADLLM vs the baselines vs chance, in the paper's layout.
 
-Run: ``python -m benchmarks.segmentation [--data DIR] [--items 240] [--prior-data DIR]``;
-``--real [DIR]`` runs only the real-shape suite (:mod:`benchmarks.real_shapes`).
+Run: ``python -m affsim.benchmarks.segmentation [--data DIR] [--items 240] [--prior-data DIR]``;
+``--real [DIR]`` runs only the real-shape suite (:mod:`affsim.benchmarks.real_shapes`).
 
 For each setting (closed-set / open-set instructions x full / partial views)
 every method segments the same held-out items, and the class-level (mIoU^c,
 Acc^c, mAcc^c) and instance-level (mIoU^i, mAcc^i, mPrec^i, mRec^i, mAP50^i)
-metrics of :mod:`model.metrics` are reported.  Items are an evenly spaced
+metrics of :mod:`affsim.model.metrics` are reported.  Items are an evenly spaced
 subset of the test split (so every category is represented), the same for
 every method.  The evaluation shapes come from a dataset whose seed differs
 from the training dataset's, so no evaluated shape was seen in training.
 
 Methods: every trained default checkpoint found, Random (chance), and two
-*informed* references (:mod:`model.priors`) that are told each item's
+*informed* references (:mod:`affsim.model.priors`) that are told each item's
 ground-truth category and affordance instead of its question: Whole object
 (every point) and Category prior (the labels of the nearest training cloud of
 the same category, by Chamfer distance after normalisation, carried per point
@@ -22,7 +22,7 @@ by nearest neighbour).  The prior's training shapes are the ``train`` split of
 needed category, else a small one built with the training seed (0) under
 ``reports/data/``.
 
-Question sensitivity (:mod:`model.sensitivity`), per setting, on the items
+Question sensitivity (:mod:`affsim.model.sensitivity`), per setting, on the items
 whose view shows another affordance of the shape: each question is swapped for
 a question about that other affordance (chosen by the item's index; the
 swapped question is drawn from the same instruction split), and the suite
@@ -48,14 +48,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from affsim.benchmarks import references as shared
+from affsim.benchmarks.references import references, trained_categories
+from affsim.benchmarks.results import update_section
 
 from affsim import instructions, vocab
 from affsim.dataset.build import BuildConfig, build
 from affsim.dataset.reader import MIN_REGION_POINTS, IrasDataset
 from affsim.io import write_json, write_text
-from benchmarks import references as shared
-from benchmarks.references import references, trained_categories
-from benchmarks.results import update_section
 
 ROOT = Path(__file__).resolve().parents[1]
 CHECKPOINTS = ROOT / "model" / "checkpoints"
@@ -148,8 +148,8 @@ def models(checkpoints: str | Path, *, up_axis: str = "z") -> dict[str, object]:
         checkpoints: the folder holding ``adllm``, ``openad``, ``closed_set``.
         up_axis: the evaluated clouds' up axis ("y" for 3D AffordanceNet files).
     """
-    from model.predictor import AffordancePredictor
-    from model.reference import RandomPredictor
+    from affsim.model.predictor import AffordancePredictor
+    from affsim.model.reference import RandomPredictor
 
     found: dict[str, object] = {}
     for name, folder in (
@@ -169,7 +169,7 @@ def models(checkpoints: str | Path, *, up_axis: str = "z") -> dict[str, object]:
 
 
 def subset(dataset: IrasDataset, k: int) -> list:
-    from model.data import evenly_spaced
+    from affsim.model.data import evenly_spaced
 
     return [dataset[i] for i in evenly_spaced(len(dataset), k)]
 
@@ -187,10 +187,10 @@ def swap_plan(items: list, instruction_split: str, style: str) -> list[tuple[int
 
     Only items whose view shows another affordance of the shape (at least
     ``MIN_REGION_POINTS`` points, as an item would need) take part; the other
-    affordance is chosen by :func:`model.sensitivity.swap_affordance` from the
+    affordance is chosen by :func:`affsim.model.sensitivity.swap_affordance` from the
     item's position, and its question from the same instruction split and style.
     """
-    from model.sensitivity import swap_affordance
+    from affsim.model.sensitivity import swap_affordance
 
     plan = []
     for i, it in enumerate(items):
@@ -211,8 +211,8 @@ def sensitivity(
     predictor, items: list, scores: np.ndarray, plan: list, batch_size: int = 8
 ) -> dict:
     """Question sensitivity of one predictor on a setting (see the module docstring)."""
-    from model.evaluation import predict_items
-    from model.sensitivity import question_sensitivity
+    from affsim.model.evaluation import predict_items
+    from affsim.model.sensitivity import question_sensitivity
 
     if not plan:
         return question_sensitivity(*(np.zeros((0, 1)),) * 4, [], []).as_dict()
@@ -244,7 +244,7 @@ def sensitivity(
 
 def truth_sensitivity(items: list, plan: list) -> dict:
     """The same figures for the ground truth itself (a perfect reader of the question)."""
-    from model.sensitivity import question_sensitivity
+    from affsim.model.sensitivity import question_sensitivity
 
     if not plan:
         return question_sensitivity(*(np.zeros((0, 1)),) * 4, [], []).as_dict()
@@ -262,7 +262,7 @@ def truth_sensitivity(items: list, plan: list) -> dict:
 
 
 def run(cfg: SuiteConfig, *, progress: bool = True) -> dict:
-    from model.evaluation import evaluate_predictor
+    from affsim.model.evaluation import evaluate_predictor
 
     real = cfg.real_dir
     if not cfg.procedural and real is None:
@@ -313,7 +313,7 @@ def run(cfg: SuiteConfig, *, progress: bool = True) -> dict:
             "sensitivity": sens,
         }
     if real is not None:
-        from benchmarks import real_shapes
+        from affsim.benchmarks import real_shapes
 
         result["real"] = real_shapes.run(
             real_shapes.RealConfig(
@@ -336,7 +336,7 @@ def run(cfg: SuiteConfig, *, progress: bool = True) -> dict:
         update_section(
             "segmentation",
             "Segmentation suite (held-out procedural shapes)",
-            f"python -m benchmarks.segmentation --items {cfg.items}",
+            f"python -m affsim.benchmarks.segmentation --items {cfg.items}",
             to_markdown({k: v for k, v in result.items() if k != "real"}),
         )
     return result
@@ -421,7 +421,7 @@ def to_markdown(result: dict) -> str:
             "not absolute values."
         )
     if result.get("real"):
-        from benchmarks.real_shapes import to_markdown as real_markdown
+        from affsim.benchmarks.real_shapes import to_markdown as real_markdown
 
         lines += ["", real_markdown(result["real"])]
     return "\n".join(lines)

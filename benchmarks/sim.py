@@ -1,6 +1,6 @@
 """Simulation-core speed and grasp stability, measured as ratios in one run.
 
-Run: ``python -m benchmarks.sim [--repeats N]``.
+Run: ``python -m affsim.benchmarks.sim [--repeats N]``.
 
 * physics steps per second inside a grasp versus raw ``mj_step`` on the same
   model and state (the ratio is the primitives' overhead);
@@ -18,6 +18,7 @@ import time
 
 import mujoco
 import numpy as np
+from affsim.benchmarks.results import update_section
 
 from affsim.objects import make_object
 from affsim.sim.grasp_pose import GraspPose, hand_rotation
@@ -25,7 +26,6 @@ from affsim.sim.physics import HOLD_SLIP_BOUND
 from affsim.sim.primitives import GraspConfig, grasp, touch
 from affsim.sim.scene import Scene
 from affsim.sim.sensors import CameraConfig, PointCloudSensor
-from benchmarks.results import update_section
 
 
 def handle_pose(scene: Scene) -> GraspPose:
@@ -157,7 +157,7 @@ def main() -> None:
     update_section(
         "sim",
         "Simulation core: speed and hold stability",
-        f"python -m benchmarks.sim --repeats {a.repeats}",
+        f"python -m affsim.benchmarks.sim --repeats {a.repeats}",
         md,
     )
 

@@ -1,20 +1,20 @@
 """Task suite: how each model's segmentation turns into successful touches and grasps.
 
-Run: ``python -m benchmarks.tasks [--episodes 60] [--instruction-split paraphrase]
+Run: ``python -m affsim.benchmarks.tasks [--episodes 60] [--instruction-split paraphrase]
 [--prior-data DIR] [--no-results]``.
 
 Policies: Random, Oracle (ground-truth region -> planner), two informed
 references driven through the same planner -- Whole object (every point) and
-Category prior (:mod:`model.priors`: the asked affordance's labels on the
+Category prior (:mod:`affsim.model.priors`: the asked affordance's labels on the
 nearest training cloud of the same category) -- and the planner driven by
 each trained model's scores (OpenAD-guided, 3D-ADLLM-guided).  The references
 are *told* each episode's true category and asked affordance (the reset
-``info``; :class:`envs.predictor.InformedPredictor`) and never read the
+``info``; :class:`affsim.envs.predictor.InformedPredictor`) and never read the
 question, so a model that reads the question must beat them.  The prior's
 training shapes are the ``train`` split of ``--prior-data``; by default, as in
 the segmentation suite, the default 3D-ADLLM's recorded training dataset if it
 is here and has every evaluated category, else a small seed-0 build under
-``reports/data/`` (:func:`benchmarks.references.default_prior_data`).  Every
+``reports/data/`` (:func:`affsim.benchmarks.references.default_prior_data`).  Every
 policy plays exactly the same episodes (episode ``i`` is ``reset(seed=i)``) on
 held-out objects (the test object split) with held-out questions (by default
 the held-out paraphrases, none of which is in training), on ``affsim/Touch-v0``
@@ -30,22 +30,23 @@ import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
+from affsim.benchmarks import references as shared
+from affsim.benchmarks.references import CHECKPOINTS, trained_categories
+from affsim.benchmarks.results import update_section
+
 from affsim.io import write_json, write_text
-from benchmarks import references as shared
-from benchmarks.references import CHECKPOINTS, trained_categories
-from benchmarks.results import update_section
 
 ENV_IDS = ("affsim/Touch-v0", "affsim/Grasp-v0")
 MODEL_POLICIES = {"OpenAD-guided": "openad", "3D-ADLLM-guided": "adllm"}
 # The informed references (told the true category and affordance), by their module:factory.
 REFERENCE_POLICIES = {
-    "Whole object": "benchmarks.references:whole_object",
-    "Category prior": "benchmarks.references:category_prior",
+    "Whole object": "affsim.benchmarks.references:whole_object",
+    "Category prior": "affsim.benchmarks.references:category_prior",
 }
 
 
 def _predictor(folder: str, checkpoints: str):
-    from model.predictor import AffordancePredictor
+    from affsim.model.predictor import AffordancePredictor
 
     return AffordancePredictor.from_checkpoint(Path(checkpoints) / folder)
 
@@ -79,7 +80,7 @@ class TasksConfig:
 
 def env_categories(cfg: TasksConfig) -> dict[str, list[str]]:
     """Each env's evaluated categories: the task's own among those asked for (or trained on)."""
-    from envs.config import GRASP_PAIRS, TOUCH_PAIRS
+    from affsim.envs.config import GRASP_PAIRS, TOUCH_PAIRS
 
     wanted = set(cfg.categories or trained_categories(cfg.checkpoints))
     pairs = {"affsim/Touch-v0": TOUCH_PAIRS, "affsim/Grasp-v0": GRASP_PAIRS}
@@ -117,15 +118,15 @@ def policies(cfg: TasksConfig, prior_data: Path) -> dict[str, tuple[str, str | N
         if (Path(cfg.checkpoints) / folder / "config.json").exists():
             rows[name] = (
                 "predictor",
-                f"benchmarks.tasks:{folder}",
+                f"affsim.benchmarks.tasks:{folder}",
                 {"checkpoints": str(cfg.checkpoints)},
             )
     return rows
 
 
 def run(cfg: TasksConfig) -> dict:
-    from envs.evaluate import EvalConfig
-    from envs.evaluate import run as evaluate
+    from affsim.envs.evaluate import EvalConfig
+    from affsim.envs.evaluate import run as evaluate
 
     prior_data = resolve_prior_data(cfg)
     rows = policies(cfg, prior_data)
@@ -174,7 +175,7 @@ def run(cfg: TasksConfig) -> dict:
         update_section(
             "tasks",
             "Task suite: success of segmentation-guided policies",
-            f"python -m benchmarks.tasks --episodes {cfg.episodes} --instruction-split {cfg.instruction_split}",
+            f"python -m affsim.benchmarks.tasks --episodes {cfg.episodes} --instruction-split {cfg.instruction_split}",
             md,
         )
     return doc

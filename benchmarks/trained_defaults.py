@@ -1,6 +1,6 @@
 """The training record of the default checkpoints, as a RESULTS.md section.
 
-Run: ``python -m benchmarks.trained_defaults RUN_DIR [RUN_DIR ...]`` on the run
+Run: ``python -m affsim.benchmarks.trained_defaults RUN_DIR [RUN_DIR ...]`` on the run
 folders of ``affsim train`` (each holds ``checkpoint/config.json`` and
 ``metrics.jsonl``).  It reads what the runs logged; it trains nothing.
 """
@@ -11,7 +11,7 @@ import argparse
 import json
 from pathlib import Path
 
-from benchmarks.results import update_section
+from affsim.benchmarks.results import update_section
 
 
 def summarise(run: Path) -> dict:
@@ -83,7 +83,7 @@ def main(argv=None) -> None:
     update_section(
         "trained-defaults",
         "Trained defaults: training record",
-        "python -m benchmarks.trained_defaults " + " ".join(str(r) for r in a.runs),
+        "python -m affsim.benchmarks.trained_defaults " + " ".join(str(r) for r in a.runs),
         md,
     )
     print(md)

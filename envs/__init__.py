@@ -13,7 +13,7 @@ import os
 # Headless rendering: MuJoCo reads this once, when it is first imported.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from envs.registration import ENV_IDS, make_vec, register_envs
+from affsim.envs.registration import ENV_IDS, make_vec, register_envs
 
 __all__ = ["ENV_IDS", "make_vec", "register_envs"]
 

@@ -23,6 +23,10 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import mujoco
 import numpy as np
+from affsim.envs import render as draw
+from affsim.envs.actions import Workspace, check_action
+from affsim.envs.config import EnvConfig
+from affsim.envs.registration import InstructionText, warn_if_next_step
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 from scipy.spatial import cKDTree
@@ -33,10 +37,6 @@ from affsim.objects import LabeledObject, make_object
 from affsim.sim.gl import RendererSlot
 from affsim.sim.scene import Scene, SceneConfig
 from affsim.sim.sensors import PointCloud, PointCloudSensor
-from envs import render as draw
-from envs.actions import Workspace, check_action
-from envs.config import EnvConfig
-from envs.registration import InstructionText, warn_if_next_step
 
 MAX_INSTRUCTION = 256  # characters in the instruction Text space
 POINT_BOUND = 10.0  # m: the points Box; observed points are clipped to it (the table is 3 m wide)
@@ -86,7 +86,7 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
         "render_modes": ["rgb_array"],
         "render_fps": 2,
         # One-step episodes: a vector env should reset in the same step, so
-        # every step() call is one episode (``envs.make_vec`` uses this).
+        # every step() call is one episode (``affsim.envs.make_vec`` uses this).
         "autoreset_mode": AutoresetMode.SAME_STEP,
     }
     task: ClassVar[str] = ""

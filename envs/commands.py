@@ -36,7 +36,7 @@ def add_eval_policy(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="MODULE:FACTORY or PATH.py:FACTORY (e.g. ./mypred.py:Factory; MODULE is looked "
         "up on sys.path, then in the current directory) returning a Predictor, or an informed "
-        "reference told the true category and affordance (benchmarks.references:whole_object, "
+        "reference told the true category and affordance (affsim.benchmarks.references:whole_object, "
         ":category_prior); implies --policy predictor",
     )
     p.add_argument(
@@ -58,7 +58,7 @@ def add_eval_policy(sub: argparse._SubParsersAction) -> None:
 
 
 def _eval_policy(args: argparse.Namespace) -> str:
-    from envs.evaluate import config_from_args, main_from_args
+    from affsim.envs.evaluate import config_from_args, main_from_args
 
     try:
         return main_from_args(args)

@@ -5,8 +5,8 @@
 ``--predictor MODULE:FACTORY [--predictor-kwargs JSON]`` (``--policy
 predictor`` is implied) drives the planner with ``FACTORY(**kwargs)``: a
 Predictor, or an informed reference
-(:class:`envs.predictor.InformedPredictor`, e.g.
-``benchmarks.references:whole_object`` or ``:category_prior``) that is told
+(:class:`affsim.envs.predictor.InformedPredictor`, e.g.
+``affsim.benchmarks.references:whole_object`` or ``:category_prior``) that is told
 each episode's true category and affordance; the summary's ``informed`` says
 which.  ``MODULE`` is found on ``sys.path`` or in the current directory, or is
 a file: ``./mypred.py:Factory`` (:mod:`affsim.plugins`).  From Python,
@@ -17,7 +17,7 @@ Episode ``i`` is ``env.reset(seed=cfg.seed + i)``, so the episodes (objects,
 questions, poses, views) are the same for every policy and every number of
 workers; ``workers > 1`` runs them in an ``AsyncVectorEnv``.  A tqdm bar shows
 episodes/s and the running success; each finished episode's record is
-appended to ``OUT.jsonl`` beside the summary (:mod:`envs.episode_log`), and
+appended to ``OUT.jsonl`` beside the summary (:mod:`affsim.envs.episode_log`), and
 ``resume=True`` (``--resume``) continues a stopped run from it with the
 records an uninterrupted run gives.  The summary and every record are written
 as JSON (atomically) at the end.
@@ -35,16 +35,16 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from affsim.envs.commands import POLICIES
+from affsim.envs.episode_log import EpisodeLog
+from affsim.envs.policies import PredictorPolicy, make_policy
+from affsim.envs.predictor import InformedPredictor, Predictor, is_informed
 from tqdm import tqdm
 
-import envs  # noqa: F401  (registers the ids)
+from affsim import envs  # noqa: F401  (registers the ids)
 from affsim.io import write_json
 from affsim.plugins import call_factory, predictor_label
 from affsim.sim.scoring import wilson_interval
-from envs.commands import POLICIES
-from envs.episode_log import EpisodeLog
-from envs.policies import PredictorPolicy, make_policy
-from envs.predictor import InformedPredictor, Predictor, is_informed
 
 
 @dataclass(frozen=True)

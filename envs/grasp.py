@@ -6,13 +6,13 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from affsim.envs import render as draw
+from affsim.envs.actions import GRASP_DIM, decode_grasp, encode_grasp
+from affsim.envs.base import AffordanceEnv, _Episode
 
 from affsim.sim.grasp_pose import GraspPose
 from affsim.sim.primitives import GraspConfig, grasp
 from affsim.sim.scoring import score_grasp
-from envs import render as draw
-from envs.actions import GRASP_DIM, decode_grasp, encode_grasp
-from envs.base import AffordanceEnv, _Episode
 
 GRASP_TERMS = ("lifted_and_held", "contacts_in_region", "all_contacts_in_region", "lifted", "held")
 
@@ -34,7 +34,7 @@ class GraspEnv(AffordanceEnv):
 
     Episodes are drawn as in ``affsim/Touch-v0`` (uniform category, then
     affordance, object ``k`` of the split, question, pose, viewpoints), over the
-    grasp pairs of :data:`envs.config.GRASP_PAIRS`.
+    grasp pairs of :data:`affsim.envs.config.GRASP_PAIRS`.
 
     ## Observation
 
@@ -47,7 +47,7 @@ class GraspEnv(AffordanceEnv):
 
     ``Box(-1, 1, (8,), float32)``: ``[position (3), approach (3), yaw (1),
     width (1)]``.  ``position`` is the tool centre point (between the pads) in
-    the episode's workspace (:class:`envs.actions.Workspace`); ``approach`` is
+    the episode's workspace (:class:`affsim.envs.actions.Workspace`); ``approach`` is
     the direction from the palm toward the object (normalised; zero: straight
     down); ``yaw`` in ``[-1, 1]`` turns the closing axis by ``pi * yaw`` about
     the approach from its reference (world x, or y when approaching along x);
@@ -72,7 +72,7 @@ class GraspEnv(AffordanceEnv):
     ## Arguments
 
     ``gym.make("affsim/Grasp-v0", render_mode=None, **kwargs)`` with the kwargs
-    of :class:`envs.config.EnvConfig` (see ``affsim/Touch-v0``; the touch_*
+    of :class:`affsim.envs.config.EnvConfig` (see ``affsim/Touch-v0``; the touch_*
     ones are unused).  ``render_mode="rgb_array"`` renders a fixed view of the
     scene (after ``step``, the hand and the object where the grasp left them)
     with the region's parts in orange, the commanded approach as a blue arrow

@@ -9,6 +9,11 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import mujoco
 import numpy as np
+from affsim.envs import render as draw
+from affsim.envs.actions import DOWN, check_action
+from affsim.envs.base import POINT_BOUND, AffordanceEnv, _copy_obs
+from affsim.envs.config import EnvConfig
+from affsim.envs.predictor import Predictor, check_scores
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 from scipy.spatial import cKDTree
@@ -27,11 +32,6 @@ from affsim.sim.primitives import (
 )
 from affsim.sim.scene import Scene
 from affsim.sim.scoring import GraspScore, score_grasp
-from envs import render as draw
-from envs.actions import DOWN, check_action
-from envs.base import POINT_BOUND, AffordanceEnv, _copy_obs
-from envs.config import EnvConfig
-from envs.predictor import Predictor, check_scores
 
 CONTROL_DIM = 5  # [translation (3), rotation about the approach (1), fingers (1)]
 SCORE_MODES = ("none", "gt", "predictor")
@@ -229,13 +229,13 @@ class GraspControlEnv(AffordanceEnv):
     ## Arguments
 
     ``gym.make("affsim/GraspControl-v0", render_mode=None, predictor=None,
-    **kwargs)``: the kwargs of :class:`envs.config.EnvConfig` (as
+    **kwargs)``: the kwargs of :class:`affsim.envs.config.EnvConfig` (as
     ``affsim/Grasp-v0``; the touch_* ones are unused) plus those of
     :class:`ControlConfig`: ``scores``, ``control_hz``, ``max_translation``,
     ``max_rotation``, ``max_lead``, ``start_height``, ``start_jitter``,
     ``min_lift``, ``hold_time``, ``lift_target``, ``reach_scale`` and the reward
     weights.  All are JSON-serialisable except ``predictor``: an object with the
-    :class:`envs.predictor.Predictor` methods, required by (and only allowed
+    :class:`affsim.envs.predictor.Predictor` methods, required by (and only allowed
     with) ``scores="predictor"``; an env made with one has a spec that does not
     serialise to JSON.  ``render_mode="rgb_array"`` renders the fixed view of
     the other envs (the region's parts in orange) with the hand where it is and

@@ -2,12 +2,12 @@
 
 Gymnasium 1.x removed plugin entry points, so affsim registers its ids the
 moment Gymnasium itself is imported: ``scripts/setup.sh`` (or
-``python -m envs.plugin_hook --install``) writes ``affsim-envs.pth`` into
+``python -m affsim.envs.plugin_hook --install``) writes ``affsim-envs.pth`` into
 site-packages, and that line runs this file at interpreter start.  It only
 adds an import hook, so a process that never imports gymnasium pays nothing
 (the hook neither imports gymnasium nor the envs package); when gymnasium is
 imported, the hook lets it finish and then calls
-``envs.registration.register_envs()``, which registers string entry points
+``affsim.envs.registration.register_envs()``, which registers string entry points
 (the env modules themselves load on ``gym.make``).
 
 This file is executed by path from the ``.pth`` line, not imported as part of
@@ -37,11 +37,11 @@ class _RegisterAfterGymnasium(importlib.abc.MetaPathFinder):
 
         def exec_module(module):
             original(module)
-            partial = sys.modules.get("envs.registration")
+            partial = sys.modules.get("affsim.envs.registration")
             if partial is not None and not hasattr(partial, "register_envs"):
                 return  # envs itself is importing gymnasium, and registers right after
             try:
-                importlib.import_module("envs.registration").register_envs()
+                importlib.import_module("affsim.envs.registration").register_envs()
             except Exception as exc:  # an affsim problem must never break gymnasium
                 print(f"affsim: could not register the affsim envs: {exc!r}", file=sys.stderr)
 
@@ -52,7 +52,7 @@ class _RegisterAfterGymnasium(importlib.abc.MetaPathFinder):
 def install_hook() -> None:
     """Add the hook (idempotent; a no-op if gymnasium is already imported)."""
     if "gymnasium" in sys.modules:
-        importlib.import_module("envs.registration").register_envs()
+        importlib.import_module("affsim.envs.registration").register_envs()
         return
     if not any(isinstance(f, _RegisterAfterGymnasium) for f in sys.meta_path):
         sys.meta_path.insert(0, _RegisterAfterGymnasium())
@@ -100,4 +100,4 @@ elif __name__ == "__main__":
     if "--install" in sys.argv:
         print(write_pth(site.getsitepackages()[0]))
     else:
-        print("usage: python -m envs.plugin_hook --install")
+        print("usage: python -m affsim.envs.plugin_hook --install")

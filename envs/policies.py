@@ -12,7 +12,7 @@ encoding, so their success rates differ only by the segmentation.  Besides
 the observation the planner reads the sensor extrinsics
 (``info["camera_positions"]``, to orient normals), never ground truth; only
 the oracle reads ``info["gt_mask"]``, and only an informed reference
-(:class:`envs.predictor.InformedPredictor`) driven by :class:`PredictorPolicy`
+(:class:`affsim.envs.predictor.InformedPredictor`) driven by :class:`PredictorPolicy`
 reads ``info["category"]`` and ``info["affordance"]``.
 
 Each policy owns a ``np.random.Generator`` (``seed``) for the planner's
@@ -26,10 +26,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-
-from affsim.sim.grasp_pose import GripperSpec
-from affsim.sim.planner import GraspPlannerConfig, TouchPlannerConfig, plan_grasps, plan_touch
-from envs.actions import (
+from affsim.envs.actions import (
     GRASP_DIM,
     TOUCH_DIM,
     Workspace,
@@ -37,8 +34,11 @@ from envs.actions import (
     encode_touch,
     unit,
 )
-from envs.commands import POLICIES
-from envs.predictor import InformedPredictor, Predictor, check_scores, is_informed
+from affsim.envs.commands import POLICIES
+from affsim.envs.predictor import InformedPredictor, Predictor, check_scores, is_informed
+
+from affsim.sim.grasp_pose import GripperSpec
+from affsim.sim.planner import GraspPlannerConfig, TouchPlannerConfig, plan_grasps, plan_touch
 
 
 @dataclass(frozen=True)
@@ -165,17 +165,17 @@ class OraclePolicy(_PlannerPolicy):
 class PredictorPolicy(_PlannerPolicy):
     """Plans on a model's scores: ``predictor.predict(points, instruction)``.
 
-    An :class:`envs.predictor.InformedPredictor` (one with
+    An :class:`affsim.envs.predictor.InformedPredictor` (one with
     ``predict_item(points, category, affordance)``, e.g. the references of
-    ``model.priors``) is instead told the episode's true category and asked
+    ``affsim.model.priors``) is instead told the episode's true category and asked
     affordance from the reset info (``info["category"]``,
     ``info["affordance"]``) and never sees the instruction; ``informed`` says
     which way this policy asks.
 
     Args:
         env: the affsim env the actions are for.
-        predictor: any object with the :class:`envs.predictor.Predictor`
-            methods, or an :class:`envs.predictor.InformedPredictor`.
+        predictor: any object with the :class:`affsim.envs.predictor.Predictor`
+            methods, or an :class:`affsim.envs.predictor.InformedPredictor`.
         seed: seeds the planner.
     """
 
@@ -259,7 +259,7 @@ def make_policy(
     """A policy by name: "random", "oracle" or "predictor" (which needs ``predictor``).
 
     ``predictor`` is a Predictor, or an informed reference
-    (:class:`envs.predictor.InformedPredictor`) told each episode's true
+    (:class:`affsim.envs.predictor.InformedPredictor`) told each episode's true
     category and affordance.
     """
     if name == "random":

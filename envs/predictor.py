@@ -5,13 +5,13 @@ consumes it.  Any object with these two methods qualifies (``isinstance(obj,
 Predictor)`` checks that the methods exist, not their signatures).
 
 :class:`InformedPredictor` is the opt-in seam for *informed references*
-(``model.priors.WholeObject`` and ``CategoryPrior``): objects with
+(``affsim.model.priors.WholeObject`` and ``CategoryPrior``): objects with
 ``predict_item(points, category, affordance)``.  ``PredictorPolicy`` hands
 them the episode's true category and asked affordance from the reset
 ``info`` (``info["category"]``, ``info["affordance"]``) instead of the
 instruction, so their success is a reference told the ground truth a model
 must infer from the question, not a model's.  An object with both
-interfaces is treated as informed (as ``model.evaluation.predict_items``
+interfaces is treated as informed (as ``affsim.model.evaluation.predict_items``
 does).
 """
 

@@ -2,7 +2,7 @@
 
 ``import envs`` registers them.  Gymnasium 1.x has no plugin entry points
 (``load_plugin_envs`` was removed in 1.0); instead the start-up hook of
-:mod:`envs.plugin_hook` (installed by ``scripts/setup.sh``) calls
+:mod:`affsim.envs.plugin_hook` (installed by ``scripts/setup.sh``) calls
 :func:`register_envs` as soon as gymnasium is imported, so
 ``gym.make("affsim/Grasp-v0")`` needs no import.  Without the hook, the
 ``module:id`` form imports the package first: ``gym.make("envs:affsim/Grasp-v0")``.
@@ -37,17 +37,17 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import read_from_shared_memory
 
 ENV_IDS: dict[str, str] = {
-    "affsim/Touch-v0": "envs.touch:TouchEnv",
-    "affsim/Grasp-v0": "envs.grasp:GraspEnv",
-    "affsim/GraspControl-v0": "envs.grasp_control:GraspControlEnv",
+    "affsim/Touch-v0": "affsim.envs.touch:TouchEnv",
+    "affsim/Grasp-v0": "affsim.envs.grasp:GraspEnv",
+    "affsim/GraspControl-v0": "affsim.envs.grasp_control:GraspControlEnv",
 }
 # The TimeLimit of the multi-step ids (the one-step ones end by themselves).
 MAX_EPISODE_STEPS: dict[str, int] = {"affsim/GraspControl-v0": 50}
 # What plain ``gym.make_vec(id, n)`` builds (functions below, one per id).
 VECTOR_ENTRY_POINTS: dict[str, str] = {
-    "affsim/Touch-v0": "envs.registration:touch_v0_vector",
-    "affsim/Grasp-v0": "envs.registration:grasp_v0_vector",
-    "affsim/GraspControl-v0": "envs.registration:grasp_control_v0_vector",
+    "affsim/Touch-v0": "affsim.envs.registration:touch_v0_vector",
+    "affsim/Grasp-v0": "affsim.envs.registration:grasp_v0_vector",
+    "affsim/GraspControl-v0": "affsim.envs.registration:grasp_control_v0_vector",
 }
 
 
@@ -229,7 +229,7 @@ def warn_if_next_step(env: gym.Env) -> None:
                 f"{type(owner).__name__} uses autoreset_mode=NEXT_STEP, so every other "
                 "step() is a reset that ignores its action (reward 0, no 'success' in "
                 "info).  Use gym.make_vec(id, n) with no vectorization_mode, "
-                "envs.make_vec(id, n, mode), or pass vector_kwargs={'autoreset_mode': "
+                "affsim.envs.make_vec(id, n, mode), or pass vector_kwargs={'autoreset_mode': "
                 "gym.vector.AutoresetMode.SAME_STEP}.",
                 UserWarning,
                 stacklevel=level,

@@ -6,12 +6,12 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from affsim.envs import render as draw
+from affsim.envs.actions import TOUCH_DIM, decode_touch, encode_touch
+from affsim.envs.base import AffordanceEnv, _Episode
 
 from affsim.sim.primitives import touch
 from affsim.sim.scoring import score_touch
-from envs import render as draw
-from envs.actions import TOUCH_DIM, decode_touch, encode_touch
-from envs.base import AffordanceEnv, _Episode
 
 TOUCH_TERMS = ("in_region", "hit_object", "hit_table", "start_clear")
 
@@ -32,7 +32,7 @@ class TouchEnv(AffordanceEnv):
     Episodes draw, with ``env.np_random``: a category uniformly from the
     configured ones, then one of its configured affordances uniformly, an object
     ``k`` of the split (seed ``SPLIT_OFFSETS[split] + k``, see
-    :mod:`envs.config`), a question from the instruction split and style, the
+    :mod:`affsim.envs.config`), a question from the instruction split and style, the
     object's position in ``[-placement_range, placement_range]^2`` and yaw, and
     the camera viewpoints.
 
@@ -56,7 +56,7 @@ class TouchEnv(AffordanceEnv):
 
     ``Box(-1, 1, (6,), float32)``: ``[point (3), direction (3)]``.  ``point`` is
     where the stroke aims, in the episode's workspace (the observed cloud's
-    bounding box grown by 25% plus 3 cm per side, :class:`envs.actions.Workspace`);
+    bounding box grown by 25% plus 3 cm per side, :class:`affsim.envs.actions.Workspace`);
     ``direction`` points into the surface and is normalised (zero: straight
     down).  The probe starts ``touch_standoff`` before the point and sweeps at
     most ``touch_standoff + touch_reach`` (each in (0, 0.5] m).  Use
@@ -84,7 +84,7 @@ class TouchEnv(AffordanceEnv):
     ## Arguments
 
     ``gym.make("affsim/Touch-v0", render_mode=None, **kwargs)``; every kwarg is
-    JSON-serialisable and documented in :class:`envs.config.EnvConfig`:
+    JSON-serialisable and documented in :class:`affsim.envs.config.EnvConfig`:
     ``categories``, ``affordances``, ``split`` (train/val/test objects),
     ``objects_per_split``, ``instruction_split`` (train, closed, paraphrase,
     open), ``style`` (template, reasoning, both), ``n_points``, ``n_cameras``,

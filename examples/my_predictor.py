@@ -24,6 +24,6 @@ class HeightPredictor:
 
 
 if __name__ == "__main__":
-    from envs.evaluate import evaluate_policy, format_summary
+    from affsim.envs.evaluate import evaluate_policy, format_summary
 
     print(format_summary(evaluate_policy("affsim/Touch-v0", HeightPredictor(), episodes=2)))

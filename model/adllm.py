@@ -14,12 +14,12 @@ Pipeline for a batch of clouds (B, N, 3) and questions:
    Decoder f_AFD decodes the prompt against them into mask logits (B, N);
 5. the label route (``label_route``): an affordance head reads the prompt
    (18 logits) and its softmax weighs the segmenter's dense label maps (the
-   backbone's per-point logits of the 18 affordances, :mod:`model.rops`),
+   backbone's per-point logits of the 18 affordances, :mod:`affsim.model.rops`),
    which are added to the decoder's logits.
 
 Loss: text cross-entropy on the answer tokens only (the vocabulary projection is
 applied to those positions alone, never to the prompt and point tokens) plus
-the weighted BCE + Dice mask loss (:mod:`model.losses`), the affordance head's
+the weighted BCE + Dice mask loss (:mod:`affsim.model.losses`), the affordance head's
 cross-entropy and the dense label loss.
 
 Why the route, measured on this machine (all 23 categories, the prompt path
@@ -41,13 +41,13 @@ from functools import lru_cache
 
 import torch
 import torch.nn.functional as F
+from affsim.model.backbones.point_bert import PointBertConfig, PointBertEncoder
+from affsim.model.llm import SYSTEM_PROMPT, LlmConfig, load_llm
+from affsim.model.rops import PointSegmenter, SegmenterConfig, mlp
+from affsim.model.state import load_parts_state_dict, parts_state_dict
 from torch import nn
 
 from affsim.vocab import NUM_AFFORDANCES
-from model.backbones.point_bert import PointBertConfig, PointBertEncoder
-from model.llm import SYSTEM_PROMPT, LlmConfig, load_llm
-from model.rops import PointSegmenter, SegmenterConfig, mlp
-from model.state import load_parts_state_dict, parts_state_dict
 
 POINT_PLACEHOLDER = "<point_cloud>"  # where the point tokens go in the user turn
 IGNORE = -100

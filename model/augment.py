@@ -4,7 +4,7 @@ not decide the mask.
 Real clouds arrive in other frames and densities than the procedural
 library's (3D AffordanceNet: centred, unit sphere, y up, 2048 area-uniform
 points; affsim sensors: metres, z up, voxel-resampled partial views).  The
-model normalises position and size itself (:func:`model.data.normalize_points`),
+model normalises position and size itself (:func:`affsim.model.data.normalize_points`),
 so what is left to vary is:
 
 * **rotation** about the up axis (any heading), and with probability

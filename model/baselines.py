@@ -12,8 +12,8 @@
   embedding; the mask for a question is the classifier-weighted mix of the
   label maps.  It can only ever answer with the 18 trained affordances.
 
-Both reuse the point backbones of :mod:`model.backbones` and take frozen text
-features (all-MiniLM-L6-v2, :class:`model.text_encoder.TextEncoder`) as input.
+Both reuse the point backbones of :mod:`affsim.model.backbones` and take frozen text
+features (all-MiniLM-L6-v2, :class:`affsim.model.text_encoder.TextEncoder`) as input.
 """
 
 from __future__ import annotations
@@ -23,11 +23,11 @@ from dataclasses import asdict, dataclass, field
 
 import torch
 import torch.nn.functional as F
+from affsim.model.backbones import build_backbone
+from affsim.model.rops import TEXT_DIM, mlp
 from torch import nn
 
 from affsim import vocab
-from model.backbones import build_backbone
-from model.rops import TEXT_DIM, mlp
 
 CLASS_TEXTS: tuple[str, ...] = ("none", *(vocab.display_name(a) for a in vocab.AFFORDANCES))
 

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import torch
+from affsim.model.state import check_state
 from safetensors.torch import load_file
 from safetensors.torch import save as safetensors_bytes
 from torch import nn
@@ -31,7 +32,6 @@ from torch import nn
 from affsim import vocab
 from affsim.instructions import ANSWER
 from affsim.io import make_temp_dir
-from model.state import check_state
 
 FORMAT = "affsim-checkpoint-v1"
 KINDS = ("adllm", "rops", "openad", "closed_set")
@@ -71,16 +71,16 @@ def build_model(
     if kind in KINDS:
         check_model_config(kind, model_config, where=where)
     if kind == "adllm":
-        from model.adllm import AdllmConfig, AffordanceLLM
+        from affsim.model.adllm import AdllmConfig, AffordanceLLM
 
         return AffordanceLLM(AdllmConfig.from_dict(model_config), device=device)
     if kind == "rops":
-        from model.rops import RopsModel, SegmenterConfig
+        from affsim.model.rops import RopsModel, SegmenterConfig
 
         return RopsModel(SegmenterConfig.from_dict(model_config)).to(device)
     if kind in ("openad", "closed_set"):
-        from model.baselines import CLASS_TEXTS, BaselineConfig, build_baseline
-        from model.rops import TEXT_DIM
+        from affsim.model.baselines import CLASS_TEXTS, BaselineConfig, build_baseline
+        from affsim.model.rops import TEXT_DIM
 
         placeholder = torch.zeros(len(CLASS_TEXTS), TEXT_DIM)  # the buffer comes with the weights
         return build_baseline(BaselineConfig(**model_config), placeholder).to(device)
@@ -257,17 +257,17 @@ def check_model_config(kind: str, model_config: dict, *, where: str = "model_con
     Raises:
         ValueError: naming the unknown fields and the valid ones.
     """
-    from model.backbones.point_bert import PointBertConfig
-    from model.baselines import BaselineConfig
-    from model.llm import LlmConfig
-    from model.rops import SegmenterConfig
+    from affsim.model.backbones.point_bert import PointBertConfig
+    from affsim.model.baselines import BaselineConfig
+    from affsim.model.llm import LlmConfig
+    from affsim.model.rops import SegmenterConfig
 
     if not isinstance(model_config, dict):
         raise ValueError(
             f"{where}: model_config must be an object, got {type(model_config).__name__}"
         )
     if kind == "adllm":
-        from model.adllm import AdllmConfig
+        from affsim.model.adllm import AdllmConfig
 
         checks = [("model_config", AdllmConfig, model_config)]
         for key, cls in (

@@ -54,7 +54,7 @@ def add_eval_seg(sub: argparse._SubParsersAction) -> None:
 
 
 def _eval_seg(args: argparse.Namespace) -> str:
-    from model.evaluation import main_from_args
+    from affsim.model.evaluation import main_from_args
 
     return main_from_args(args)
 
@@ -153,6 +153,6 @@ def add_train(sub: argparse._SubParsersAction) -> None:
 
 
 def _train(args: argparse.Namespace) -> str:
-    from model.train import main_from_args
+    from affsim.model.train import main_from_args
 
     return main_from_args(args)

@@ -188,7 +188,7 @@ def subsample_items(
 
     Args:
         density: 0 draws uniformly; above 0 the draw follows a density
-            gradient of that strength (:func:`model.augment.density_weights`),
+            gradient of that strength (:func:`affsim.model.augment.density_weights`),
             an augmentation.
     """
     out = []
@@ -203,7 +203,7 @@ def subsample_index(
 ) -> np.ndarray | None:
     """Sorted indices of ``n`` of the (N, 3) ``points`` (see :func:`subsample_items`),
     or None when there are at most ``n`` (or ``n <= 0``: keep all)."""
-    from model.augment import density_weights
+    from affsim.model.augment import density_weights
 
     if n <= 0 or len(points) <= n:
         return None

@@ -7,10 +7,10 @@ Every item of the split (one per shape, view and affordance, with its fixed
 evaluation question) is scored in dataset order, in batches, by anything with
 ``predict_batch(points (B, N, 3), instructions) -> (B, N)`` scores in [0, 1]
 (the envs ``Predictor`` protocol, duck-typed: model/ never imports envs).
-Informed references (:mod:`model.priors`: they have ``predict_items``) get
+Informed references (:mod:`affsim.model.priors`: they have ``predict_items``) get
 each item's ground-truth category and affordance instead of its question
 (:func:`predict_items`).
-:mod:`model.metrics` turns the scores into class-level, instance-level and
+:mod:`affsim.model.metrics` turns the scores into class-level, instance-level and
 soft-score metrics; the summary and one record per item are written as JSON
 (atomically).
 """
@@ -28,6 +28,12 @@ from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
+from affsim.model.metrics import (
+    DEFAULT_THRESHOLD,
+    SegmentationMetrics,
+    SegmentationResult,
+    jsonable,
+)
 from tqdm import tqdm
 
 from affsim.dataset.build import SPLITS, VIEWS
@@ -35,7 +41,6 @@ from affsim.dataset.reader import IrasDataset, IrasItem
 from affsim.instructions import INSTRUCTION_SPLITS, STYLES
 from affsim.io import write_json
 from affsim.plugins import call_factory, predictor_label, spec_name
-from model.metrics import DEFAULT_THRESHOLD, SegmentationMetrics, SegmentationResult, jsonable
 
 
 class BatchPredictor(Protocol):
@@ -130,7 +135,7 @@ class SegEvalResult:
     """A finished segmentation evaluation.
 
     Attributes:
-        metrics: every metric (:class:`model.metrics.SegmentationResult`).
+        metrics: every metric (:class:`affsim.model.metrics.SegmentationResult`).
         records: one dict per item, in dataset order: index, shape_id, view,
             category, affordance, question and the item's own metrics.
         settings: what was evaluated (dataset, split, views, threshold, predictor, ...).
@@ -188,7 +193,7 @@ def predict_items(
     """Scores of a batch, by whichever interface the predictor has.
 
     An informed reference (with ``predict_items(points, categories,
-    affordances)``, :mod:`model.priors`) is told each item's ground-truth
+    affordances)``, :mod:`affsim.model.priors`) is told each item's ground-truth
     category and affordance; every other predictor gets only
     ``predict_batch(points, questions)``.
 
@@ -361,7 +366,7 @@ def run_eval_seg(cfg: EvalSegConfig) -> SegEvalResult:
         }
     else:
         # imported here: it pulls in torch and the model, which the CLI's --help must not
-        from model.predictor import AffordancePredictor
+        from affsim.model.predictor import AffordancePredictor
 
         predictor = AffordancePredictor.from_checkpoint(
             cfg.checkpoint, device=cfg.device, batch_size=cfg.batch_size

@@ -91,7 +91,7 @@ released 3D-ADLLM ``generate`` binarises ``sigmoid > 0.4``; pass
 0.4.)
 
 All values are fractions in [0, 1] (MSE, MAE are mean errors of scores in
-[0, 1]); :func:`model.evaluation.format_tables` shows percentages.
+[0, 1]); :func:`affsim.model.evaluation.format_tables` shows percentages.
 """
 
 from __future__ import annotations

@@ -21,11 +21,8 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from safetensors import SafetensorError
-
-from affsim.dataset.affordancenet import check_up_axis, up_rotation
-from model.backbones.ops import farthest_point_sample, gather, knn
-from model.checkpoint import (
+from affsim.model.backbones.ops import farthest_point_sample, gather, knn
+from affsim.model.checkpoint import (
     KINDS,
     CheckpointInfo,
     CorruptCheckpointError,
@@ -33,8 +30,11 @@ from model.checkpoint import (
     load_weights,
     read_info,
 )
-from model.data import normalize_points
-from model.runtime import TEXT_KINDS, ModelRuntime
+from affsim.model.data import normalize_points
+from affsim.model.runtime import TEXT_KINDS, ModelRuntime
+from safetensors import SafetensorError
+
+from affsim.dataset.affordancenet import check_up_axis, up_rotation
 
 MIN_POINTS = 16  # fewer points than this is not a cloud a model can segment
 PREDICTOR_KINDS = tuple(k for k in KINDS if k != "rops")  # kinds that answer affordance questions
@@ -57,7 +57,7 @@ class Answer:
 
 
 class AffordancePredictor:
-    """Scores of a trained model; implements ``envs.predictor.Predictor``.
+    """Scores of a trained model; implements ``affsim.envs.predictor.Predictor``.
 
     Args:
         runtime: the model and its text encoder.
@@ -103,7 +103,7 @@ class AffordancePredictor:
         batch_size: int = 8,
         up_axis: str = "z",
     ) -> AffordancePredictor:
-        """Load a checkpoint folder (see :mod:`model.checkpoint`).
+        """Load a checkpoint folder (see :mod:`affsim.model.checkpoint`).
 
         Raises:
             FileNotFoundError: no checkpoint at ``path``.
@@ -115,7 +115,7 @@ class AffordancePredictor:
         model, info = _load(Path(path), device)
         encoder = None
         if info.kind in TEXT_KINDS:
-            from model.text_encoder import TextEncoder
+            from affsim.model.text_encoder import TextEncoder
 
             encoder = TextEncoder().to(device)
         return cls(
@@ -262,7 +262,7 @@ def check_question(question: object, index: int | None = None) -> str:
 
 
 def _load(path: Path, device: str) -> tuple[torch.nn.Module, CheckpointInfo]:
-    """:func:`model.checkpoint.load_checkpoint` with clear errors for bad folders."""
+    """:func:`affsim.model.checkpoint.load_checkpoint` with clear errors for bad folders."""
     config = path / "config.json"
     try:
         info = read_info(path)

@@ -1,6 +1,6 @@
 """Informed reference predictors: "whole object" and a nearest-shape category prior.
 
-A :class:`~envs.predictor.Predictor` sees only a cloud and a question.  These
+A :class:`~affsim.envs.predictor.Predictor` sees only a cloud and a question.  These
 references are *told* the ground-truth category and the asked affordance of
 each query, which is what makes them strong: a model that reads the question
 must beat a lookup of "what this affordance looks like on training shapes of
@@ -9,7 +9,7 @@ this category".  They answer through their own interface::
     predict_item(points (N, 3), category, affordance) -> (N,) float32 in [0, 1]
     predict_items(points (B, N, 3), categories, affordances) -> (B, N) float32
 
-and :func:`model.evaluation.predict_items` hands them ``item.category`` and
+and :func:`affsim.model.evaluation.predict_items` hands them ``item.category`` and
 ``item.affordance`` (every other predictor gets ``item.question``).
 
 * :class:`WholeObject`: every point scores 1 (the recall-1 reference; it needs
@@ -54,7 +54,7 @@ MATCH_POINTS = 256  # points per cloud in the Chamfer match (the carry uses ever
 def normalize_points(points: np.ndarray) -> np.ndarray:
     """Centre each cloud on its bounding-box centre and scale it into the unit sphere.
 
-    The numpy twin of :func:`model.data.normalize_points` (the models' input
+    The numpy twin of :func:`affsim.model.data.normalize_points` (the models' input
     normalisation).
 
     Args:

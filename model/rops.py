@@ -12,7 +12,7 @@ is a sparse signal for a backbone that starts from random weights: on all 23
 categories the mask loss alone sat on the "predict nothing" plateau for
 hundreds of steps.  The dense head supervises every point of every cloud, and
 the labels it learns are the regions stage 2 asks about (3D-ADLLM can route
-its prompt through them, see :mod:`model.adllm`).
+its prompt through them, see :mod:`affsim.model.adllm`).
 """
 
 from __future__ import annotations
@@ -20,11 +20,11 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 
 import torch
+from affsim.model.backbones import build_backbone
+from affsim.model.decoder import AffordanceDecoder, AffordanceDecoderConfig
 from torch import nn
 
 from affsim.vocab import NUM_AFFORDANCES
-from model.backbones import build_backbone
-from model.decoder import AffordanceDecoder, AffordanceDecoderConfig
 
 TEXT_DIM = 384  # all-MiniLM-L6-v2
 

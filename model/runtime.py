@@ -1,7 +1,7 @@
 """How each model kind turns a batch into losses (training) and scores (inference).
 
 One place that knows the differences between the kinds, so that the trainer,
-the validation loop and :class:`model.predictor.AffordancePredictor` share it:
+the validation loop and :class:`affsim.model.predictor.AffordancePredictor` share it:
 
 =========== ================================ =====================================
 kind        input                            loss
@@ -23,10 +23,9 @@ from dataclasses import dataclass
 
 import torch
 import torch.nn.functional as F
+from affsim.model.data import Batch
+from affsim.model.losses import MaskLoss, dense_label_loss, mask_loss
 from torch import nn
-
-from model.data import Batch
-from model.losses import MaskLoss, dense_label_loss, mask_loss
 
 TEXT_KINDS = ("rops", "openad", "closed_set")  # kinds prompted by sentence embeddings
 
@@ -48,7 +47,7 @@ class ModelRuntime:
     Args:
         kind: "rops", "adllm", "openad" or "closed_set".
         model: the module.
-        text_encoder: a :class:`model.text_encoder.TextEncoder` for the text kinds.
+        text_encoder: a :class:`affsim.model.text_encoder.TextEncoder` for the text kinds.
     """
 
     def __init__(self, kind: str, model: nn.Module, text_encoder=None) -> None:
@@ -111,7 +110,7 @@ class ModelRuntime:
         """Per-point probabilities (B, N) for normalised points (B, N, 3).
 
         3D-ADLLM here uses the teacher-forced answer (one batched pass); use
-        :meth:`model.adllm.AffordanceLLM.answer` to generate the text first.
+        :meth:`affsim.model.adllm.AffordanceLLM.answer` to generate the text first.
         """
         if self.kind == "adllm":
             return self.model(xyz, texts, text_loss=False).mask_logits.sigmoid()

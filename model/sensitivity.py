@@ -18,7 +18,7 @@ ask the model about ``b`` instead (the *swapped* question).  Then:
   it keeps its unswapped mIoU exactly.
 
 Both mIoUs (class level ``mIoU^c`` and instance level ``mIoU^i``) come from
-:mod:`model.metrics` (``confusion_counts``, ``class_level``,
+:mod:`affsim.model.metrics` (``confusion_counts``, ``class_level``,
 ``instance_level``), so they follow the suite's metric conventions.
 """
 
@@ -28,15 +28,15 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
-
-from affsim import vocab
-from model.metrics import (
+from affsim.model.metrics import (
     DEFAULT_THRESHOLD,
     binarize,
     class_level,
     confusion_counts,
     instance_level,
 )
+
+from affsim import vocab
 
 
 def mask_overlap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -149,7 +149,7 @@ def _mious_at(
     categories: Sequence[str],
     threshold: float,
 ) -> tuple[float, float]:
-    """(mIoU^c, mIoU^i) of binarised scores, by :mod:`model.metrics`' definitions."""
+    """(mIoU^c, mIoU^i) of binarised scores, by :mod:`affsim.model.metrics`' definitions."""
     if len(affordances) != len(gt) or len(categories) != len(gt):
         raise ValueError(
             f"{len(gt)} items but {len(affordances)} affordances and {len(categories)} categories"

@@ -1,6 +1,6 @@
 """``affsim train``: ROPS pre-training, IRAS fine-tuning and the baselines.
 
-One loop for every kind (:mod:`model.runtime` knows their losses): AdamW with
+One loop for every kind (:mod:`affsim.model.runtime` knows their losses): AdamW with
 linear warm-up and cosine decay, global gradient clipping, a checkpoint folder
 rewritten atomically every ``save_every`` steps, resume from it, a tqdm bar, a
 JSONL metrics log and PNG plots of the losses and validation metrics.
@@ -23,13 +23,9 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from tqdm import tqdm
-
-from affsim.dataset.reader import IrasDataset, IrasItem, RopsDataset
-from affsim.io import write_text
-from model import metrics
-from model.augment import NO_AUGMENT, AugmentConfig, augment_items, augment_points
-from model.checkpoint import (
+from affsim.model import metrics
+from affsim.model.augment import NO_AUGMENT, AugmentConfig, augment_items, augment_points
+from affsim.model.checkpoint import (
     build_model,
     load_checkpoint,
     load_train_state,
@@ -37,7 +33,7 @@ from model.checkpoint import (
     read_info,
     save_checkpoint,
 )
-from model.data import (
+from affsim.model.data import (
     collate,
     count_region_points,
     evenly_spaced,
@@ -46,9 +42,13 @@ from model.data import (
     take_points,
     unbalanced_factors,
 )
-from model.runtime import TEXT_KINDS, LossWeights, ModelRuntime
-from model.state import load_parts_state_dict
-from model.train_config import TrainConfig
+from affsim.model.runtime import TEXT_KINDS, LossWeights, ModelRuntime
+from affsim.model.state import load_parts_state_dict
+from affsim.model.train_config import TrainConfig
+from tqdm import tqdm
+
+from affsim.dataset.reader import IrasDataset, IrasItem, RopsDataset
+from affsim.io import write_text
 
 logger = logging.getLogger(__name__)
 
@@ -165,13 +165,13 @@ def _schedule(cfg: TrainConfig):
 def _build(cfg: TrainConfig, device: torch.device) -> ModelRuntime:
     encoder = None
     if cfg.kind in TEXT_KINDS:
-        from model.text_encoder import TextEncoder
+        from affsim.model.text_encoder import TextEncoder
 
         encoder = TextEncoder().to(device)
     torch.manual_seed(cfg.seed)  # initial weights are a function of the seed
     model = build_model(cfg.kind, model_config(cfg), device=device)
     if cfg.kind in ("openad", "closed_set") and hasattr(model, "class_features"):
-        from model.baselines import CLASS_TEXTS
+        from affsim.model.baselines import CLASS_TEXTS
 
         model.class_features.copy_(
             torch.nn.functional.normalize(encoder.encode(list(CLASS_TEXTS)), dim=-1)
@@ -182,7 +182,7 @@ def _build(cfg: TrainConfig, device: torch.device) -> ModelRuntime:
             raise ValueError(
                 f"init_from {cfg.init_from} is a {info.kind} checkpoint, not a ROPS one"
             )
-        from model.rops import SegmenterConfig
+        from affsim.model.rops import SegmenterConfig
 
         def seg(d: dict) -> SegmenterConfig:  # JSON first: lists and tuples alike
             return SegmenterConfig.from_dict(json.loads(json.dumps(d)))
@@ -249,14 +249,15 @@ def validate(
     at the training resolution (a fixed random subset of ``points`` per item).
 
     For IRAS items it also asks each item's cloud about another affordance of
-    its shape that the view shows (:func:`model.sensitivity.swap_affordance`)
+    its shape that the view shows (:func:`affsim.model.sensitivity.swap_affordance`)
     and reports how far the model reads the question: ``val_overlap``, the
     mean IoU between the two predicted masks (1.0 = the question is ignored),
     beside ``val_overlap_gt`` for the true regions, and ``val_swapped_miou_i``,
     the swapped masks scored against the original regions.
     """
+    from affsim.model.sensitivity import mask_overlap, swap_affordance
+
     from affsim import instructions, vocab
-    from model.sensitivity import mask_overlap, swap_affordance
 
     runtime.model.eval()
     preds, gts, classes = [], [], []
@@ -370,7 +371,7 @@ def run_train(
             Changing ``cfg.steps`` on resume is allowed but changes the
             cosine schedule of the remaining steps.
     """
-    from model.plots import plot_metrics
+    from affsim.model.plots import plot_metrics
 
     t0 = time.perf_counter()
     if cfg.threads:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 
-from model.llm import SYSTEM_PROMPT
-from model.losses import MASK_LOSSES
+from affsim.model.llm import SYSTEM_PROMPT
+from affsim.model.losses import MASK_LOSSES
 
 STAGES = ("rops", "iras")
 MODELS = ("adllm", "openad", "closed_set")

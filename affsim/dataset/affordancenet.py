@@ -21,7 +21,7 @@ Frames: 3D AffordanceNet's clouds are centred, in the unit sphere and **y up**
 file's clouds so that its up axis (``up_axis``, "y" by default) becomes +z, and
 :func:`write_pickle` rotates back, so a round trip is exact.  The rotations
 (:func:`up_rotation`, proper: det +1) are the ones
-:class:`model.predictor.AffordancePredictor` applies to its input clouds.
+:class:`affsim.model.predictor.AffordancePredictor` applies to its input clouds.
 
 Pickles are read by :func:`safe_load` through :class:`RestrictedUnpickler`,
 which admits only dicts, lists, tuples, strings, numbers and numpy arrays of

@@ -18,10 +18,9 @@ import functools
 from dataclasses import dataclass
 
 import torch
+from affsim.model.backbones.layers import PointNorm, input_features, mlp
+from affsim.model.backbones.ops import gather, knn
 from torch import Tensor, nn
-
-from model.backbones.layers import PointNorm, input_features, mlp
-from model.backbones.ops import gather, knn
 
 _LeakyReLU = functools.partial(nn.LeakyReLU, 0.2)
 

@@ -15,10 +15,9 @@ from dataclasses import dataclass
 
 import torch
 import torch.nn.functional as F
+from affsim.model.backbones.layers import mlp
+from affsim.model.backbones.ops import farthest_point_sample, gather, knn
 from torch import Tensor, nn
-
-from model.backbones.layers import mlp
-from model.backbones.ops import farthest_point_sample, gather, knn
 
 
 @dataclass(frozen=True)

@@ -21,10 +21,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import torch
+from affsim.model.backbones.layers import PointNorm, input_features, mlp
+from affsim.model.backbones.ops import farthest_point_sample, gather, interpolate, knn
 from torch import Tensor, nn
-
-from model.backbones.layers import PointNorm, input_features, mlp
-from model.backbones.ops import farthest_point_sample, gather, interpolate, knn
 
 
 @dataclass(frozen=True)
@@ -39,7 +38,7 @@ class PointTransformerConfig:
     stage is the stem MLP, the transition-up skip and the head, and its detail
     comes from the 512-point stage through interpolation.
 
-    Measured (``python -m benchmarks.backbones``), batch 8 x 2048 on one torch
+    Measured (``python -m affsim.benchmarks.backbones``), batch 8 x 2048 on one torch
     thread of a shared 2-core Xeon (wall time = CPU time, so about one whole
     core): forward 0.6 s, forward + backward 1.2 s with these defaults; 1.2 s
     and 2.7 s with ``full_res_attention=True``.  Two threads on an idle machine

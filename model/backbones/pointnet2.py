@@ -14,10 +14,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import torch
+from affsim.model.backbones.layers import input_features, mlp
+from affsim.model.backbones.ops import farthest_point_sample, gather, interpolate, knn
 from torch import Tensor, nn
-
-from model.backbones.layers import input_features, mlp
-from model.backbones.ops import farthest_point_sample, gather, interpolate, knn
 
 
 @dataclass(frozen=True)

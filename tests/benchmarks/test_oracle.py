@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from affsim.benchmarks.oracle import MIN_VISIBLE_POINTS, REDRAW_STRIDE, Episode, _setup, run_episode
+
 from affsim.objects import make_object
-from benchmarks.oracle import MIN_VISIBLE_POINTS, REDRAW_STRIDE, Episode, _setup, run_episode
 
 
 def test_an_oracle_knife_grasp_lifts_by_the_handle() -> None:

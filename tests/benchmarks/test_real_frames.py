@@ -1,14 +1,14 @@
-"""benchmarks.real_frames: the frames are rotations, and a frame-bound predictor is caught."""
+"""affsim.benchmarks.real_frames: the frames are rotations, and a frame-bound predictor is caught."""
 
 from __future__ import annotations
 
 import json
 
 import numpy as np
+from affsim.benchmarks import real_frames
+from affsim.benchmarks.real_frames import FRAMES, FramesConfig, run
 
 from affsim import vocab
-from benchmarks import real_frames
-from benchmarks.real_frames import FRAMES, FramesConfig, run
 
 
 class TopOfTheFrame:

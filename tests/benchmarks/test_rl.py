@@ -1,4 +1,4 @@
-"""benchmarks.rl end to end at a tiny budget: a smoke test (no success rate is asserted)."""
+"""affsim.benchmarks.rl end to end at a tiny budget: a smoke test (no success rate is asserted)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed")
 
-from benchmarks.rl import RUNS, RLConfig, run, train
+from affsim.benchmarks.rl import RUNS, RLConfig, run, train
 
 pytestmark = pytest.mark.slow  # PPO end to end: the full suite only
 
@@ -39,7 +39,7 @@ def test_rl_benchmark_runs_end_to_end(tmp_path) -> None:
     assert all(0 <= s <= grasp.episodes for s in grasp.successes)
     assert data["throughput"]["one_process"] > 0 and data["throughput"]["async"] > 0
     text = results.read_text()
-    assert "<!-- begin rl -->" in text and "python -m benchmarks.rl" in text
+    assert "<!-- begin rl -->" in text and "python -m affsim.benchmarks.rl" in text
 
 
 def test_training_is_deterministic_given_the_seed() -> None:

@@ -6,13 +6,13 @@ import json
 
 import numpy as np
 import pytest
+from affsim.benchmarks import real_shapes, references, segmentation, tasks
+from affsim.model.priors import CategoryPrior, WholeObject
+from affsim.model.reference import RandomPredictor
 
 from affsim import instructions, vocab
 from affsim.dataset.build import BuildConfig, build
 from affsim.dataset.reader import IrasDataset
-from benchmarks import real_shapes, references, segmentation, tasks
-from model.priors import CategoryPrior, WholeObject
-from model.reference import RandomPredictor
 
 
 class Truth:
@@ -173,7 +173,7 @@ def test_task_suite_reports_the_informed_references(eval_data, tmp_path) -> None
         prior = json.loads(
             (tmp_path / "tasks" / f"{env_id.split('/')[-1]}_Category prior.json").read_text()
         )
-        assert prior["predictor"] == "benchmarks.references:category_prior"
+        assert prior["predictor"] == "affsim.benchmarks.references:category_prior"
         assert prior["predictor_kwargs"] == {"data": str(eval_data)}
     md = tasks.to_markdown(doc)
     assert "| Whole object |" in md and "| Category prior |" in md

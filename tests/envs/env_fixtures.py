@@ -5,7 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-import envs  # noqa: F401  (registers the ids)
+from affsim import envs  # noqa: F401  (registers the ids)
 
 ENV_IDS = ("affsim/Touch-v0", "affsim/Grasp-v0")
 # Mug and Knife have both tasks; one camera keeps check_env's dozen resets cheap.

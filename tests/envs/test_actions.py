@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from affsim.sim.grasp_pose import pose_from_approach_yaw
-from envs.actions import (
+from affsim.envs.actions import (
     Workspace,
     decode_grasp,
     decode_touch,
@@ -14,6 +12,8 @@ from envs.actions import (
     encode_touch,
     unit,
 )
+
+from affsim.sim.grasp_pose import pose_from_approach_yaw
 
 WS = Workspace.from_points(np.array([[0.0, 0.0, 0.0], [0.1, 0.2, 0.3]]))
 

@@ -6,8 +6,7 @@ import itertools
 import json
 
 import pytest
-
-from envs.config import GRASP_PAIRS, SPLIT_OFFSETS, TOUCH_PAIRS, EnvConfig
+from affsim.envs.config import GRASP_PAIRS, SPLIT_OFFSETS, TOUCH_PAIRS, EnvConfig
 
 
 def test_defaults_cover_every_pair_of_the_task() -> None:

@@ -7,9 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from envs.episode_log import EpisodeLog, read_log
-from envs.evaluate import EvalConfig, run
+from affsim.envs.episode_log import EpisodeLog, read_log
+from affsim.envs.evaluate import EvalConfig, run
 
 SMALL = {"categories": ["Mug", "Knife"], "n_points": 512, "n_cameras": 1}
 

@@ -7,9 +7,8 @@ import json
 from pathlib import Path
 
 import pytest
-
-from envs.commands import add_eval_policy
-from envs.evaluate import EvalConfig, config_from_args, load_predictor, run
+from affsim.envs.commands import add_eval_policy
+from affsim.envs.evaluate import EvalConfig, config_from_args, load_predictor, run
 
 SMALL = {"categories": ["Mug", "Knife"], "n_points": 512, "n_cameras": 1}
 
@@ -73,7 +72,7 @@ def test_the_affsim_cli_finds_the_command() -> None:
     from importlib.metadata import entry_points
 
     eps = {ep.name: ep.value for ep in entry_points(group="affsim.commands")}
-    assert eps.get("eval-policy") == "envs.commands:add_eval_policy"
+    assert eps.get("eval-policy") == "affsim.envs.commands:add_eval_policy"
 
 
 def test_an_informed_predictor_factory_with_kwargs(tmp_path: Path) -> None:

@@ -7,9 +7,9 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
+from affsim.envs.grasp_control import ControlConfig
 
-import envs  # noqa: F401  (registers the ids)
-from envs.grasp_control import ControlConfig
+from affsim import envs  # noqa: F401  (registers the ids)
 
 ALL_IDS = ("affsim/Touch-v0", "affsim/Grasp-v0", "affsim/GraspControl-v0")
 
@@ -150,7 +150,7 @@ def test_actions_must_have_exactly_the_space_shape(env_id: str) -> None:
 
 
 def test_decoding_refuses_a_reshaped_action() -> None:
-    from envs.actions import Workspace, decode_touch
+    from affsim.envs.actions import Workspace, decode_touch
 
     ws = Workspace(np.zeros(3), np.ones(3))
     with pytest.raises(ValueError, match=r"shape \(6,\).*got shape \(2, 3\)"):

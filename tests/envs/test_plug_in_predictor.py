@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from affsim.envs.evaluate import EvalConfig, evaluate_policy, load_predictor
 
 from affsim.cli import main
-from envs.evaluate import EvalConfig, evaluate_policy, load_predictor
 
 ROOT = Path(__file__).resolve().parents[2]
 SMALL = {"categories": ["Mug"], "n_points": 512, "n_cameras": 1}
@@ -95,9 +95,8 @@ def test_one_command_from_a_scratch_folder(scratch: Path) -> None:
 def test_three_lines_of_python(scratch: Path, monkeypatch) -> None:
     monkeypatch.syspath_prepend(str(scratch))  # as `python run.py` does for run.py's folder
     # the three lines
+    from affsim.envs.evaluate import evaluate_policy as ev
     from mypred import Factory
-
-    from envs.evaluate import evaluate_policy as ev
 
     result = ev("affsim/Touch-v0", predictor=Factory(), episodes=2, env_kwargs=SMALL)
     assert result.summary["policy"] == "predictor" and result.summary["episodes"] == 2
@@ -152,8 +151,23 @@ def test_bad_specs_are_one_line_errors(scratch: Path, capsys) -> None:
 
 
 def test_a_users_model_py_does_not_replace_the_model_package(scratch: Path) -> None:
-    import model
-
+    # affsim's packages are affsim.envs and affsim.model, so a user's own
+    # model.py / envs.py / benchmarks.py on the path shadows nothing of affsim
+    for name in ("model", "envs", "benchmarks"):
+        (scratch / f"{name}.py").write_text("raise ImportError('the user module was imported')\n")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env.update(HF_HUB_OFFLINE="1", MUJOCO_GL="egl", OMP_NUM_THREADS="1", PYTHONPATH=str(scratch))
+    for args in (["--help"], ["eval-policy", "--help"], ["train", "--help"], ["eval-seg", "--help"]):
+        done = subprocess.run(
+            [*_affsim(), *args], cwd=scratch, env=env, capture_output=True, text=True, timeout=120
+        )
+        assert done.returncode == 0, done.stderr
+        assert "Traceback" not in done.stderr and "user module" not in done.stderr
+    probe = "import gymnasium as gym; gym.make('affsim/Touch-v0', n_points=256, n_cameras=1)"
+    done = subprocess.run(
+        [sys.executable, "-c", probe], cwd=scratch, env=env, capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr
     (scratch / "model.py").write_text(MYPRED)
     p = load_predictor("./model.py:Factory")
-    assert sys.modules["model"] is model and type(p).__module__ == "affsim_user_model"
+    assert type(p).__name__ == "Factory" and p.predict(np.eye(3), "q").shape == (3,)

@@ -9,18 +9,22 @@ import sys
 from pathlib import Path
 
 import pytest
-
-from envs import plugin_hook
+from affsim.envs import plugin_hook
 
 VENV_SITE = site.getsitepackages()[0]
 # -S: none of the venv's .pth files run; the venv's packages are reachable by a
 # plain sys.path entry, and only the folder given to addsitedir has its .pth run.
-PRELUDE = f"import sys, site; sys.path.append({VENV_SITE!r}); "
+# The editable install's own finder (what maps affsim.envs to envs/) is run by
+# hand: it is a .pth of its own, and -S skips it.
+PRELUDE = (
+    f"import sys, site, glob; sys.path.append({VENV_SITE!r}); "
+    f"[exec(open(p).read()) for p in glob.glob({VENV_SITE!r} + '/__editable__*.pth')]; "
+)
 CHECK = (
-    "assert 'gymnasium' not in sys.modules and 'envs' not in sys.modules; "
+    "assert 'gymnasium' not in sys.modules and 'affsim.envs' not in sys.modules; "
     "import gymnasium as gym; "
     "print('affsim/Grasp-v0' in gym.registry and 'affsim/Touch-v0' in gym.registry, "
-    "'envs.grasp' in sys.modules)"
+    "'affsim.envs.grasp' in sys.modules)"
 )
 
 
@@ -56,5 +60,5 @@ def test_setup_installed_the_hook_in_this_venv() -> None:
     if sys.prefix == sys.base_prefix:
         pytest.skip("not running in a virtual environment")
     pth = Path(VENV_SITE) / plugin_hook.PTH_NAME
-    assert pth.exists(), "run scripts/setup.sh (or python -m envs.plugin_hook --install)"
+    assert pth.exists(), "run scripts/setup.sh (or python -m affsim.envs.plugin_hook --install)"
     assert str(Path(plugin_hook.__file__).resolve()) in pth.read_text()

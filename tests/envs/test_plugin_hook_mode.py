@@ -7,8 +7,7 @@ import stat
 from pathlib import Path
 
 import pytest
-
-from envs import plugin_hook
+from affsim.envs import plugin_hook
 
 
 @pytest.mark.skipif(os.name != "posix", reason="POSIX file modes")

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from affsim.envs.policies import OraclePolicy, PredictorPolicy, RandomPolicy, make_policy
+from affsim.envs.predictor import Predictor, is_informed
 from env_fixtures import TopOfCategory, make
-
-from envs.policies import OraclePolicy, PredictorPolicy, RandomPolicy, make_policy
-from envs.predictor import Predictor, is_informed
 
 EPISODES = 4
 

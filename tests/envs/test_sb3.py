@@ -5,9 +5,8 @@ from __future__ import annotations
 import warnings
 
 import pytest
+from affsim.envs.wrappers import EncodeInstruction, decode_instruction
 from env_fixtures import make
-
-from envs.wrappers import EncodeInstruction, decode_instruction
 
 env_checker = pytest.importorskip(
     "stable_baselines3.common.env_checker",

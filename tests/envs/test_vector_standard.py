@@ -1,4 +1,4 @@
-"""The standard vectorisation paths, not only ``envs.make_vec``.
+"""The standard vectorisation paths, not only ``affsim.envs.make_vec``.
 
 A process that has rendered (every reset does) used to hang any worker it
 forked in that worker's first render, and Gymnasium's shared memory turned
@@ -23,15 +23,14 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from affsim.envs import registration
+from affsim.envs.registration import InstructionText, SharedTexts
 from env_fixtures import SMALL
 from gymnasium.vector.utils import (
     create_shared_memory,
     read_from_shared_memory,
     write_to_shared_memory,
 )
-
-from envs import registration
-from envs.registration import InstructionText, SharedTexts
 
 SCRIPT = Path(__file__).with_name("vector_paths.py")
 ROOT = SCRIPT.parents[2]

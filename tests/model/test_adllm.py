@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import pytest
 import torch
+from affsim.model.adllm import AdllmConfig, AffordanceLLM
+from affsim.model.backbones.point_bert import PointBertConfig
+from affsim.model.llm import LlmConfig
+from affsim.model.rops import SegmenterConfig
 from model_fixtures import TINY_BACKBONE
-
-from model.adllm import AdllmConfig, AffordanceLLM
-from model.backbones.point_bert import PointBertConfig
-from model.llm import LlmConfig
-from model.rops import SegmenterConfig
 
 N = 128
 

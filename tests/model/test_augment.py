@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from model.augment import (
+from affsim.model.augment import (
     NO_AUGMENT,
     AugmentConfig,
     augment_points,
@@ -13,7 +12,7 @@ from model.augment import (
     heading_rotation,
     random_rotation,
 )
-from model.data import subsample_items
+from affsim.model.data import subsample_items
 
 
 def _cloud(n: int = 500) -> np.ndarray:

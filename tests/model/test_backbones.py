@@ -7,8 +7,7 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 import torch
-
-from model.backbones import (
+from affsim.model.backbones import (
     BACKBONES,
     DgcnnConfig,
     PointBertConfig,

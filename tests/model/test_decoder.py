@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import pytest
 import torch
-
-from model.decoder import AffordanceDecoder, AffordanceDecoderConfig
+from affsim.model.decoder import AffordanceDecoder, AffordanceDecoderConfig
 
 
 @pytest.fixture(scope="module")

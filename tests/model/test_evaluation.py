@@ -10,19 +10,19 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from affsim.cli import main
-from affsim.dataset.build import BuildConfig, build
-from affsim.dataset.reader import IrasDataset
-from model.commands import add_eval_seg
-from model.evaluation import (
+from affsim.model.commands import add_eval_seg
+from affsim.model.evaluation import (
     EvalSegConfig,
     config_from_args,
     evaluate_predictor,
     format_tables,
     run_eval_seg,
 )
-from model.reference import RandomPredictor
+from affsim.model.reference import RandomPredictor
+
+from affsim.cli import main
+from affsim.dataset.build import BuildConfig, build
+from affsim.dataset.reader import IrasDataset
 
 PAPER_COLUMNS = ("mIoU^c", "Acc^c", "mAcc^c", "mIoU^i", "mAcc^i", "mPrec^i", "mRec^i", "mAP50^i")
 
@@ -235,9 +235,9 @@ def fake_predictor_module(monkeypatch) -> list:
             calls.append((path, device, batch_size))
             return RandomPredictor(0)
 
-    module = types.ModuleType("model.predictor")
+    module = types.ModuleType("affsim.model.predictor")
     module.AffordancePredictor = AffordancePredictor
-    monkeypatch.setitem(sys.modules, "model.predictor", module)
+    monkeypatch.setitem(sys.modules, "affsim.model.predictor", module)
     return calls
 
 
@@ -270,15 +270,15 @@ def test_the_affsim_cli_finds_the_command() -> None:
     from importlib.metadata import entry_points
 
     eps = {ep.name: ep.value for ep in entry_points(group="affsim.commands")}
-    assert eps.get("eval-seg") == "model.commands:add_eval_seg"
+    assert eps.get("eval-seg") == "affsim.model.commands:add_eval_seg"
 
 
 def test_commands_module_imports_only_argparse() -> None:
     import ast
 
-    import model.commands
+    import affsim.model.commands
 
-    tree = ast.parse(Path(model.commands.__file__).read_text())
+    tree = ast.parse(Path(affsim.model.commands.__file__).read_text())
     top = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
     names = {a.name for n in top for a in n.names} | {
         n.module for n in top if isinstance(n, ast.ImportFrom)

@@ -1,4 +1,4 @@
-"""model.llm: config validation, the tiny backend end to end, the GGUF cache, real SmolLM2.
+"""affsim.model.llm: config validation, the tiny backend end to end, the GGUF cache, real SmolLM2.
 
 Everything but the cache tests uses the default cache, so the SmolLM2 GGUF is
 converted once per machine (~25 s, in ``test_real_smollm2_*`` or whichever test
@@ -19,9 +19,8 @@ from pathlib import Path
 import pytest
 import torch
 import torch.nn.functional as F
-
-from model import llm
-from model.llm import AFF_TOKEN, ANSWER, LlmBundle, LlmConfig, load_llm
+from affsim.model import llm
+from affsim.model.llm import AFF_TOKEN, ANSWER, LlmBundle, LlmConfig, load_llm
 
 # ---------------------------------------------------------------------- helpers
 
@@ -444,7 +443,7 @@ def test_tiny_backend_converts_the_tokenizer_once(
 ) -> None:
     monkeypatch.setenv("AFFSIM_CACHE", str(tmp_path))
     assert llm.cache_root() == tmp_path
-    with caplog.at_level(logging.WARNING, logger="model.llm"):
+    with caplog.at_level(logging.WARNING, logger="affsim.model.llm"):
         first = load_llm(LlmConfig(backend="tiny"))
     assert "converting the SmolLM2 GGUF tokenizer once" in caplog.text
     (folder,) = (tmp_path / "llm").iterdir()

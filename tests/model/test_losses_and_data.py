@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 import torch
+from affsim.model.data import normalize_points, unbalanced_factors
+from affsim.model.losses import bce_loss, dice_loss, mask_loss
 
 from affsim import vocab
-from model.data import normalize_points, unbalanced_factors
-from model.losses import bce_loss, dice_loss, mask_loss
 
 
 def test_dice_of_a_perfect_and_a_disjoint_prediction() -> None:
@@ -71,7 +71,7 @@ def test_normalize_points_centres_into_the_unit_sphere() -> None:
 
 
 def test_dense_label_loss_counts_dice_of_present_labels_only() -> None:
-    from model.losses import dense_label_loss
+    from affsim.model.losses import dense_label_loss
 
     labels = torch.zeros(1, 10, 3)
     labels[0, :4, 1] = 1  # only label 1 is present

@@ -1,4 +1,4 @@
-"""model.backbones.ops against brute-force numpy on small, hand-checkable cases."""
+"""affsim.model.backbones.ops against brute-force numpy on small, hand-checkable cases."""
 
 from __future__ import annotations
 
@@ -7,9 +7,8 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 import torch
-
-from model.backbones import ops
-from model.backbones.ops import farthest_point_sample, gather, interpolate, knn
+from affsim.model.backbones import ops
+from affsim.model.backbones.ops import farthest_point_sample, gather, interpolate, knn
 
 
 @pytest.fixture(autouse=True)

@@ -10,14 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from affsim.model.baselines import BaselineConfig
+from affsim.model.checkpoint import CheckpointInfo, build_model, save_checkpoint
+from affsim.model.data import normalize_points
+from affsim.model.predictor import MIN_POINTS, AffordancePredictor
 from torch import nn
 
 from affsim.dataset.affordancenet import UP_AXES, from_z_up, to_z_up, up_rotation
 from affsim.importers.placement import y_up_to_z_up
-from model.baselines import BaselineConfig
-from model.checkpoint import CheckpointInfo, build_model, save_checkpoint
-from model.data import normalize_points
-from model.predictor import MIN_POINTS, AffordancePredictor
 
 
 class _Recorder:
@@ -178,7 +178,7 @@ def test_corrupt_checkpoints(checkpoint: Path) -> None:
 
 
 def test_bit_flips_nan_weights_and_edited_kinds_are_refused(checkpoint: Path) -> None:
-    from model.checkpoint import CorruptCheckpointError, load_checkpoint
+    from affsim.model.checkpoint import CorruptCheckpointError, load_checkpoint
 
     weights = checkpoint / "model.safetensors"
     intact = weights.read_bytes()
@@ -213,7 +213,7 @@ def test_bit_flips_nan_weights_and_edited_kinds_are_refused(checkpoint: Path) ->
 
 def test_checkpoint_folders_and_files_follow_the_umask(tmp_path: Path) -> None:
     # mkdtemp's private 0700 used to survive the rename: other users could not read a release.
-    from model.checkpoint import release_checkpoint
+    from affsim.model.checkpoint import release_checkpoint
 
     cfg = BaselineConfig(kind="openad", backbone="dgcnn", backbone_overrides={"k": 4}).to_dict()
     old = os.umask(0o022)

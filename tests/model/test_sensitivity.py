@@ -6,8 +6,7 @@ import math
 
 import numpy as np
 import pytest
-
-from model.sensitivity import mask_overlap, question_sensitivity, swap_affordance
+from affsim.model.sensitivity import mask_overlap, question_sensitivity, swap_affordance
 
 # Two items of a 6-point cloud: item 0 asks grasp (region A), whose shape also
 # has pour (region B); item 1 asks pour (B), swapped to grasp (A).

@@ -1,4 +1,4 @@
-"""model.text_encoder: all-MiniLM-L6-v2 as sentence-transformers computes it, cached."""
+"""affsim.model.text_encoder: all-MiniLM-L6-v2 as sentence-transformers computes it, cached."""
 
 from __future__ import annotations
 
@@ -6,9 +6,8 @@ from collections.abc import Iterator
 
 import pytest
 import torch
-
-from model import text_encoder
-from model.text_encoder import TextEncoder
+from affsim.model import text_encoder
+from affsim.model.text_encoder import TextEncoder
 
 
 @pytest.fixture(autouse=True)

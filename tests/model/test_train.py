@@ -9,13 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from affsim.model.checkpoint import load_checkpoint, read_info
+from affsim.model.predictor import AffordancePredictor
+from affsim.model.train import run_train
+from affsim.model.train_config import TrainConfig
 from model_fixtures import TINY_BACKBONE, TINY_TRAIN, build_tiny_dataset
 from safetensors.torch import load_file
-
-from model.checkpoint import load_checkpoint, read_info
-from model.predictor import AffordancePredictor
-from model.train import run_train
-from model.train_config import TrainConfig
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +70,7 @@ def test_iras_starts_from_the_rops_segmenter(runs, data, tmp_path) -> None:
 
 
 def _built(cfg: TrainConfig):
-    from model.train import _build
+    from affsim.model.train import _build
 
     return _build(cfg, torch.device("cpu")).model
 
@@ -170,7 +169,7 @@ def test_predictor_normalises_and_batches(runs) -> None:
 
 
 def test_release_checkpoint_in_fp16_loads(runs, tmp_path) -> None:
-    from model.checkpoint import save_checkpoint
+    from affsim.model.checkpoint import save_checkpoint
 
     model, info = load_checkpoint(runs["iras"])
     out = save_checkpoint(
@@ -190,7 +189,7 @@ def test_release_checkpoint_in_fp16_loads(runs, tmp_path) -> None:
     )
     half, _ = load_checkpoint(out)
     pts = np.random.default_rng(1).normal(size=(1, 128, 3)).astype(np.float32)
-    from model.predictor import AffordancePredictor as P
+    from affsim.model.predictor import AffordancePredictor as P
 
     a = P(_runtime(model, info), info).predict_batch(pts, ["Where do I hold this mug?"])
     b = P(_runtime(half, info), info).predict_batch(pts, ["Where do I hold this mug?"])
@@ -198,7 +197,7 @@ def test_release_checkpoint_in_fp16_loads(runs, tmp_path) -> None:
 
 
 def _runtime(model, info):
-    from model.runtime import ModelRuntime
+    from affsim.model.runtime import ModelRuntime
 
     return ModelRuntime(info.kind, model)
 
@@ -218,8 +217,8 @@ def test_config_validation() -> None:
 
 
 def test_predictor_runs_at_the_training_resolution(runs) -> None:
-    from model.checkpoint import load_checkpoint as load
-    from model.runtime import ModelRuntime
+    from affsim.model.checkpoint import load_checkpoint as load
+    from affsim.model.runtime import ModelRuntime
 
     model, info = load(runs["iras"])
     full = AffordancePredictor(ModelRuntime(info.kind, model), info, model_points=0)
@@ -234,7 +233,7 @@ def test_predictor_runs_at_the_training_resolution(runs) -> None:
 
 
 def test_release_copy_loads_like_the_original(runs, tmp_path) -> None:
-    from model.checkpoint import release_checkpoint
+    from affsim.model.checkpoint import release_checkpoint
 
     out = release_checkpoint(runs["rops"], tmp_path / "rel")
     assert sorted(p.name for p in out.iterdir()) == ["config.json", "model.safetensors"]
@@ -317,7 +316,7 @@ def test_cli_trains_an_ablation_and_evaluates_it(data, tmp_path) -> None:
 
 
 def test_a_trained_adllm_has_every_part_of_the_default_architecture(runs) -> None:
-    from model.adllm import AdllmConfig
+    from affsim.model.adllm import AdllmConfig
 
     model, info = load_checkpoint(runs["iras"])
     cfg = AdllmConfig.from_dict(info.model_config)
@@ -340,7 +339,7 @@ def test_iras_logs_the_affordance_head_and_question_sensitivity(runs) -> None:
 
 
 def test_rops_starts_its_logits_at_the_region_prior(data, tmp_path) -> None:
-    from model.train import _build, _set_prior, region_share
+    from affsim.model.train import _build, _set_prior, region_share
 
     cfg = TrainConfig(out=str(tmp_path / "r"), stage="rops", data=str(data), **_tiny())
     runtime = _build(cfg, torch.device("cpu"))
@@ -373,7 +372,7 @@ def test_frozen_backbone_and_learning_rate_groups(runs, data, tmp_path) -> None:
     assert backbone and all(torch.equal(rops[k], after[k]) for k in backbone)
     assert any(not torch.equal(rops[k], after[k]) for k in rops if ".decoder." in k)
 
-    from model.train import _build, _param_groups
+    from affsim.model.train import _build, _param_groups
 
     groups = {
         g["name"]: g["lr"]
@@ -385,7 +384,7 @@ def test_frozen_backbone_and_learning_rate_groups(runs, data, tmp_path) -> None:
 
 
 def test_configs_from_older_checkpoints_keep_their_architecture() -> None:
-    from model.adllm import AdllmConfig
+    from affsim.model.adllm import AdllmConfig
 
     old = AdllmConfig().to_dict()
     for key in (
@@ -406,10 +405,11 @@ def test_configs_from_older_checkpoints_keep_their_architecture() -> None:
 
 
 def test_prompts_per_cloud_share_one_cloud_and_match_the_flat_loss(data, tmp_path) -> None:
+    from affsim.model.augment import AugmentConfig
+    from affsim.model.runtime import LossWeights
+    from affsim.model.train import _build, _training_batch
+
     from affsim.dataset.reader import RopsDataset
-    from model.augment import AugmentConfig
-    from model.runtime import LossWeights
-    from model.train import _build, _training_batch
 
     cfg = TrainConfig(
         out=str(tmp_path / "g"), stage="rops", data=str(data), prompts_per_cloud=3, **_tiny()
