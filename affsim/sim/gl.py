@@ -99,10 +99,12 @@ class RendererSlot:
         self._renderer = None
         self._model = None
 
-    def __del__(self) -> None:
+    def __del__(self, _getpid=os.getpid, _orphans=_ORPHANS) -> None:
         # A renderer inherited through a fork must not be freed by its own __del__.
-        if getattr(self, "_renderer", None) is not None and self._pid != os.getpid():
-            _ORPHANS.append(self._renderer)
+        # The defaults bind os.getpid and the list now: at interpreter exit the
+        # module's globals may already be None when the last slot is collected.
+        if getattr(self, "_renderer", None) is not None and self._pid != _getpid():
+            _orphans.append(self._renderer)
 
     def __getstate__(self) -> dict:
         return {}
