@@ -1,7 +1,8 @@
-"""Regenerate the README's family and part-to-affordance tables from the code.
+"""Regenerate the docs' family, part-to-affordance and question-count tables from the code.
 
 Run: ``python scripts/readme_tables.py`` (the tables are kept in code, in each
-family module; this copies them into README.md between the markers).
+family module and the instruction bank; this copies them into docs/objects.md
+and docs/datasets.md between the markers).
 """
 
 from __future__ import annotations
@@ -12,7 +13,12 @@ from pathlib import Path
 from affsim import catalog
 from affsim.io import write_text
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+# page -> (marker, the function that writes the table)
+TABLES = {
+    "objects.md": {"families": catalog.format_variants, "part-table": catalog.format_markdown},
+    "datasets.md": {"instruction-counts": catalog.format_instruction_counts},
+}
 
 
 def _replace(text: str, name: str, body: str) -> str:
@@ -21,12 +27,13 @@ def _replace(text: str, name: str, body: str) -> str:
 
 
 def main() -> None:
-    text = README.read_text(encoding="utf-8")
-    text = _replace(text, "families", catalog.format_variants())
-    text = _replace(text, "part-table", catalog.format_markdown())
-    text = _replace(text, "instruction-counts", catalog.format_instruction_counts())
-    write_text(README, text)
-    print(f"updated {README}")
+    for page, tables in TABLES.items():
+        path = DOCS / page
+        text = path.read_text(encoding="utf-8")
+        for marker, table in tables.items():
+            text = _replace(text, marker, table())
+        write_text(path, text)
+        print(f"updated {path}")
 
 
 if __name__ == "__main__":
