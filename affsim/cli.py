@@ -57,9 +57,41 @@ def run_show(cfg: ShowConfig) -> Path:
     return draw_object(obj, cfg.out, affordance=cfg.affordance, n_points=cfg.points, soft=cfg.soft)
 
 
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """States every default, except where the help already says it or a flag is off by default."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        off = action.default is None or action.default is False  # 0 is a default to state
+        if "default" in text.lower() or off or action.default is argparse.SUPPRESS:
+            return text
+        return super()._get_help_string(action)
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("affsim")
+    except Exception:  # not installed (a source checkout on sys.path)
+        from affsim import __version__
+
+        return __version__
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="affsim", description=__doc__.splitlines()[0])
-    sub = p.add_subparsers(dest="command", required=True)
+    p = argparse.ArgumentParser(
+        prog="affsim",
+        description="affsim: a MuJoCo + Gymnasium benchmark for language-driven 3D affordance models.",
+        formatter_class=_HelpFormatter,
+    )
+    p.add_argument("--version", action="version", version=f"affsim {_version()}")
+    p.add_argument(
+        "--debug",
+        action="store_true",
+        help="show the full traceback of an error (also after a subcommand)",
+    )
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     o = sub.add_parser("objects", help="list categories, parts and affordances")
     o.add_argument("categories", nargs="*", help="categories to list (default: all 23)")
@@ -67,53 +99,85 @@ def _parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("show", help="draw an object's point cloud coloured by region")
     s.add_argument("category", help=f"one of: {', '.join(vocab.CATEGORIES)}")
-    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--seed", type=int, default=0, help="object seed")
     s.add_argument(
         "--affordance", default=None, help="highlight this region (default: colour by part)"
     )
     s.add_argument(
         "-o", "--out", type=Path, default=None, help="PNG path (default: CATEGORY_SEED.png)"
     )
-    s.add_argument("--points", type=int, default=4096)
+    s.add_argument("--points", type=int, default=4096, help="points to sample")
     s.add_argument("--soft", action="store_true", help="colour by soft labels")
 
     _add_dataset_parser(sub)
 
-    d = sub.add_parser("demo", help="the main job on the embedded defaults")
-    d.add_argument("--out", type=Path, default=Path("reports/demo"))
+    g = sub.add_parser(
+        "gallery",
+        help="draw one object of every category (a contact sheet and a picture per category)",
+        description="Draws the procedural object library: one object of every category, a "
+        "contact sheet and one region picture each, and the part-to-affordance table.  (The "
+        "benchmark demo, with models and grasps, is `make demo`.)",
+    )
+    g.add_argument("--out", type=Path, default=Path("reports/gallery"), help="report folder")
+    g.add_argument("--seed", type=int, default=0, help="object seed of every category")
+    # The old name of `gallery`, kept working: it prints where the command went.
+    d = sub.add_parser("demo", help="deprecated: the old name of `affsim gallery`")
+    d.add_argument("--out", type=Path, default=Path("reports/gallery"), help="report folder")
+    d.add_argument("--seed", type=int, default=0, help="object seed of every category")
     # Subcommands of other packages (envs: eval-policy), found by entry point so
     # that affsim itself never imports them (tests/test_layering.py).
     for ep in entry_points(group="affsim.commands"):
         ep.load()(sub)
+    _finish(p, top=True)
     return p
+
+
+def _finish(parser: argparse.ArgumentParser, top: bool = False) -> None:
+    """Give every parser of the tree the defaults-stating formatter and ``--debug``."""
+    parser.formatter_class = _HelpFormatter
+    if not top and "--debug" not in parser._option_string_actions:
+        # SUPPRESS: a subcommand's parse must not reset a --debug given before it
+        parser.add_argument(
+            "--debug",
+            action="store_true",
+            default=argparse.SUPPRESS,
+            help="show the full traceback of an error",
+        )
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for child in dict.fromkeys(action.choices.values()):
+                _finish(child)
 
 
 def _add_dataset_parser(sub) -> None:
     ds = sub.add_parser("dataset", help="build, inspect and convert IRAS/ROPS datasets")
     dsub = ds.add_subparsers(dest="dataset_command", required=True)
     b = dsub.add_parser("build", help="build a procedural dataset (resumes if interrupted)")
-    b.add_argument("--out", required=True, type=Path)
-    b.add_argument("--shapes-per-category", type=int, default=20)
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument(
+        "--out", required=True, type=Path, help="dataset folder (an existing one is resumed)"
+    )
+    b.add_argument("--shapes-per-category", type=int, default=20, help="shapes per category")
+    b.add_argument("--seed", type=int, default=0, help="seed of the shapes and views")
     b.add_argument("--views", default="full,partial", help="comma list of full, partial")
     b.add_argument("--categories", default="", help="comma list (default: all 23)")
     b.add_argument("--n-views", type=int, default=4, help="partial views per shape")
-    b.add_argument("--points", type=int, default=2048)
-    b.add_argument("--workers", type=int, default=1)
+    b.add_argument("--points", type=int, default=2048, help="points per cloud")
+    b.add_argument("--workers", type=int, default=1, help="worker processes")
     i = dsub.add_parser("info", help="print a dataset's manifest summary")
-    i.add_argument("root", type=Path)
+    i.add_argument("root", type=Path, help="dataset folder")
     e = dsub.add_parser("export-affordancenet", help="write a split as a 3D AffordanceNet pickle")
-    e.add_argument("root", type=Path)
-    e.add_argument("--split", default="test")
+    e.add_argument("root", type=Path, help="dataset folder")
+    e.add_argument("--split", default="test", help="shape split: train, val or test")
     e.add_argument("--layout", default="affordancenet", help="affordancenet or openad")
-    e.add_argument("-o", "--out", type=Path, required=True)
+    e.add_argument("-o", "--out", type=Path, required=True, help="pickle path to write")
     m = dsub.add_parser(
         "import-affordancenet", help="turn 3D AffordanceNet/OpenAD pickles into a dataset"
     )
-    m.add_argument("--train", type=Path)
-    m.add_argument("--val", type=Path)
-    m.add_argument("--test", type=Path)
-    m.add_argument("--out", type=Path, required=True)
+    for split in ("train", "val", "test"):
+        m.add_argument(
+            f"--{split}", type=Path, help=f"pickle of the {split} split (give at least one split)"
+        )
+    m.add_argument("--out", type=Path, required=True, help="dataset folder to write")
 
 
 def run_dataset(args: argparse.Namespace) -> str:
@@ -166,26 +230,67 @@ def run_dataset(args: argparse.Namespace) -> str:
     return f"{args.out}: {m['shapes_per_split']} shapes imported"
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
-    try:
-        if args.command == "objects":
-            print(run_objects(ObjectsConfig(tuple(args.categories), args.markdown)))
-        elif args.command == "show":
-            out = args.out or Path(f"{vocab.canonical_category(args.category)}_{args.seed}.png")
-            cfg = ShowConfig(args.category, args.seed, args.affordance, out, args.points, args.soft)
-            print(f"wrote {run_show(cfg)}")
-        elif args.command == "dataset":
-            print(run_dataset(args))
-        elif args.command == "demo":
-            from affsim.demo import DemoConfig, run
+# Errors that a bad argument causes (each names the problem and the fix): one line, exit 2.
+USER_ERRORS = (
+    ValueError,
+    KeyError,
+    LookupError,
+    FileNotFoundError,
+    FileExistsError,
+    NotADirectoryError,
+    IsADirectoryError,
+    PermissionError,
+)
 
-            run(DemoConfig(out=args.out))
-        elif getattr(args, "handler", None) is not None:  # an entry-point subcommand
-            print(args.handler(args))
-    except (ValueError, KeyError, FileNotFoundError) as err:
-        print(f"affsim {args.command}: error: {err}", file=sys.stderr)
+
+def _message(err: BaseException) -> str:
+    text = err.args[0] if isinstance(err, KeyError) and err.args else str(err)
+    return " ".join(str(text).split()) or type(err).__name__
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``affsim``; returns the exit status (2 for a bad argument, with a one-line message).
+
+    ``--debug`` (before or after the subcommand) lets the exception through,
+    traceback and all.
+    """
+    args = _parser().parse_args(argv)
+    if getattr(args, "debug", False):
+        return _dispatch(args)
+    try:
+        return _dispatch(args)
+    except USER_ERRORS as err:
+        print(f"affsim {args.command}: error: {_message(err)}", file=sys.stderr)
         return 2
+    except Exception as err:  # a bug, not a bad argument: still one line, with the way to see more
+        print(
+            f"affsim {args.command}: unexpected {type(err).__name__}: {_message(err)} "
+            "(run again with --debug for the traceback)",
+            file=sys.stderr,
+        )
+        return 1
+
+
+def _dispatch(args: argparse.Namespace) -> int:
+    if args.command == "objects":
+        print(run_objects(ObjectsConfig(tuple(args.categories), args.markdown)))
+    elif args.command == "show":
+        out = args.out or Path(f"{vocab.canonical_category(args.category)}_{args.seed}.png")
+        cfg = ShowConfig(args.category, args.seed, args.affordance, out, args.points, args.soft)
+        print(f"wrote {run_show(cfg)}")
+    elif args.command == "dataset":
+        print(run_dataset(args))
+    elif args.command in ("gallery", "demo"):
+        from affsim.gallery import GalleryConfig, run
+
+        if args.command == "demo":
+            print(
+                "affsim demo is now `affsim gallery` (the benchmark demo is `make demo`)",
+                file=sys.stderr,
+            )
+        run(GalleryConfig(out=args.out, seed=args.seed))
+    elif getattr(args, "handler", None) is not None:  # an entry-point subcommand
+        print(args.handler(args))
     return 0
 
 

@@ -58,13 +58,21 @@ def _load_file(path_text: str, flag: str) -> Any:
     sys.modules[name] = module
     try:
         spec.loader.exec_module(module)
-    except ImportError as err:
+    except Exception as err:  # a broken file (syntax, a missing dependency, its own error)
         _restore(name, previous)
-        raise ValueError(f"{flag}: loading {path_text} failed: {err}") from err
+        raise ValueError(f"{flag}: loading {path_text} failed: {_why(err)}") from err
     except BaseException:
         _restore(name, previous)
         raise
     return module
+
+
+def _why(err: BaseException) -> str:
+    """``Type: message`` of a user module's error, with the file and line where it has them."""
+    text = " ".join(str(err).split())
+    if isinstance(err, ModuleNotFoundError):
+        return text  # "No module named 'x'" says it all
+    return f"{type(err).__name__}: {text}" if text else type(err).__name__
 
 
 def _restore(name: str, previous: Any) -> None:
@@ -74,23 +82,34 @@ def _restore(name: str, previous: Any) -> None:
         sys.modules[name] = previous
 
 
+def _is_miss(err: ModuleNotFoundError, module: str) -> bool:
+    """Whether ``err`` is the named module itself missing (not a dependency inside it)."""
+    return err.name is not None and (module == err.name or module.startswith(err.name + "."))
+
+
 def _import(module: str, flag: str) -> Any:
     try:
         return importlib.import_module(module)
     except ModuleNotFoundError as err:
         # only a miss of the named module itself falls back to the current directory;
         # a missing dependency inside it is the user's to fix
-        if err.name is None or not (module == err.name or module.startswith(err.name + ".")):
+        if not _is_miss(err, module):
             raise ValueError(f"{flag}: importing {module} failed: {err}") from err
+    except Exception as err:  # a broken module: its syntax, its own error at import
+        raise ValueError(f"{flag}: importing {module} failed: {_why(err)}") from err
     cwd = Path.cwd()
     _append_path(cwd)
     try:
         return importlib.import_module(module)
     except ModuleNotFoundError as err:
+        if not _is_miss(err, module):
+            raise ValueError(f"{flag}: importing {module} failed: {err}") from err
         raise ValueError(
             f"{flag}: no module named {module!r} on sys.path or in the current directory "
             f"{cwd} (give a file as PATH.py:FACTORY, e.g. ./mypred.py:Factory)"
         ) from err
+    except Exception as err:
+        raise ValueError(f"{flag}: importing {module} failed: {_why(err)}") from err
 
 
 def resolve(spec: str, flag: str = "--predictor") -> Any:
@@ -128,7 +147,11 @@ def call_factory(spec: str, kwargs: dict[str, Any] | None = None, flag: str = "-
     factory = resolve(spec, flag)
     if not callable(factory):
         raise ValueError(f"{flag}: {spec} is a {type(factory).__name__}, not a factory to call")
-    return factory(**(kwargs or {}))
+    try:
+        return factory(**(kwargs or {}))
+    except Exception as err:  # the user's factory failed: one line (--debug shows its traceback)
+        given = f" with --predictor-kwargs {kwargs}" if kwargs else ""
+        raise ValueError(f"{flag}: calling {spec}{given} failed: {_why(err)}") from err
 
 
 def spec_name(spec: str) -> str:

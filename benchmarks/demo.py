@@ -109,10 +109,10 @@ def run(cfg: DemoConfig) -> Path:
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     steps = tqdm(total=5, desc="demo", unit="part")
-    from affsim.demo import DemoConfig as ObjectsConfig
-    from affsim.demo import run as objects_demo
+    from affsim.gallery import GalleryConfig
+    from affsim.gallery import run as gallery
 
-    objects_index = objects_demo(ObjectsConfig(out=out / "objects"))
+    objects_index = gallery(GalleryConfig(out=out / "objects"))
     steps.update()
     seg_cfg = segmentation.SuiteConfig(
         shapes_per_category=2,
@@ -137,7 +137,7 @@ def run(cfg: DemoConfig) -> Path:
     steps.update()
     steps.close()
     lines = [
-        "# affsim demo: instruction -> segmentation -> grasp/touch -> success",
+        "# make demo: instruction -> segmentation -> grasp/touch -> success",
         "",
         f"Default models from `model/checkpoints`, held-out procedural objects; "
         f"{time.perf_counter() - t0:.0f} s on this machine.  Small samples: the "

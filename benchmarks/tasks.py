@@ -151,6 +151,7 @@ def run(cfg: TasksConfig) -> dict:
                         **dict(cfg.env_kwargs),
                     },
                     out=str(out / f"{env_id.split('/')[-1]}_{name}.json"),
+                    overwrite=True,  # a rerun of the suite replaces its own results
                 )
             )
             result[env_id][name] = {

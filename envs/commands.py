@@ -12,25 +12,49 @@ import argparse
 import sys
 
 POLICIES = ("random", "oracle", "predictor")
+# Every registered id (affsim.envs.registration.ENV_IDS; a test keeps the two
+# equal), written out so that ``affsim --help`` imports no gymnasium.
+ENV_IDS = ("affsim/Touch-v0", "affsim/Grasp-v0", "affsim/GraspControl-v0")
+# The one-step ids that eval-policy's policies (random, oracle, predictor) act on.
+EVAL_ENV_IDS = ("affsim/Touch-v0", "affsim/Grasp-v0")
+INSTRUCTION_SPLIT_HELP = (
+    "questions: train, closed, paraphrase or open (default: closed, the held-out "
+    "questions of 3D-AffordanceLLM; train with --split train)"
+)
 
 
 def add_eval_policy(sub: argparse._SubParsersAction) -> None:
     """Add ``eval-policy`` to the ``affsim`` command's subparsers."""
-    p = sub.add_parser("eval-policy", help="success rate of a policy on an affsim env")
-    p.add_argument("--env", default="affsim/Grasp-v0", help="affsim/Grasp-v0 or affsim/Touch-v0")
+    p = sub.add_parser(
+        "eval-policy",
+        help="success rate of a policy on an affsim env",
+        description="Runs episodes of a one-step policy (random, oracle, or the planner driven "
+        "by a predictor) and writes the summary JSON and its records (.jsonl).",
+    )
+    p.add_argument(
+        "--env",
+        default="affsim/Grasp-v0",
+        help=f"registered env id: {', '.join(ENV_IDS)} (eval-policy runs {' and '.join(EVAL_ENV_IDS)}"
+        "; GraspControl-v0 is the step-by-step control env for RL agents: "
+        "python -m affsim.benchmarks.rl)",
+    )
     p.add_argument(
         "--policy",
         default=None,
         choices=POLICIES,
         help="default: predictor when --predictor is given, else oracle",
     )
-    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--episodes", type=int, default=100, help="episodes to run")
     p.add_argument("--split", default="test", help="object split: train, val or test")
     p.add_argument("--seed", type=int, default=0, help="episode i is reset(seed=SEED + i)")
     p.add_argument("--workers", type=int, default=1, help="> 1: an AsyncVectorEnv")
     p.add_argument("--categories", default="", help="comma list (default: all the task has)")
-    p.add_argument("--instruction-split", default=None, help="train, closed, paraphrase or open")
-    p.add_argument("--env-kwargs", default="{}", help="JSON object of further env kwargs")
+    p.add_argument("--instruction-split", default=None, help=INSTRUCTION_SPLIT_HELP)
+    p.add_argument(
+        "--env-kwargs",
+        default="{}",
+        help="JSON object of further env kwargs, e.g. '{\"n_points\": 1024}'",
+    )
     p.add_argument(
         "--predictor",
         default=None,
@@ -46,22 +70,32 @@ def add_eval_policy(sub: argparse._SubParsersAction) -> None:
         "-o",
         "--out",
         default=None,
-        help="JSON path (default: reports/eval/...); records stream to the .jsonl beside it",
+        help="JSON path (default: reports/eval/ENV_POLICY_SPLIT_seedSEED.json, POLICY being the "
+        "policy or predictor-NAME); records stream to the .jsonl beside it",
     )
     p.add_argument(
         "--resume",
         action="store_true",
         help="continue the records in OUT.jsonl of a stopped run with the same arguments",
     )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an existing OUT and its .jsonl (without it or --resume, an existing OUT "
+        "is an error)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(handler=_eval_policy)
 
 
 def _eval_policy(args: argparse.Namespace) -> str:
-    from affsim.envs.evaluate import config_from_args, main_from_args
+    from affsim.envs.evaluate import WorkerDied, config_from_args, main_from_args
 
     try:
         return main_from_args(args)
+    except WorkerDied as err:  # not a bad argument: the message says how to go on
+        print(f"affsim eval-policy: {err}", file=sys.stderr)
+        raise SystemExit(1) from None
     except KeyboardInterrupt:
         jsonl = config_from_args(args).records_path
         print(

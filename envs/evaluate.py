@@ -21,12 +21,29 @@ appended to ``OUT.jsonl`` beside the summary (:mod:`affsim.envs.episode_log`), a
 ``resume=True`` (``--resume``) continues a stopped run from it with the
 records an uninterrupted run gives.  The summary and every record are written
 as JSON (atomically) at the end.
+
+Outputs are named by what made them (:attr:`EvalConfig.out_path`):
+``reports/eval/{env}_{policy}_{split}_seed{seed}.json`` where ``policy`` is
+``oracle``, ``random`` or ``predictor-{name}`` (``predictor-mypred.Factory``),
+with ``_{instruction_split}`` added when it is not the default.  An existing
+output is never replaced silently: ``overwrite=True`` (``--overwrite``)
+replaces it, ``resume=True`` continues it, and otherwise it is a
+``FileExistsError`` naming both.
+
+With ``workers > 1``, a worker of the vector env that dies (killed, out of
+memory) or stops answering loses nothing: the finished records are in the
+JSONL already, and the unfinished batch is run again in a fresh vector env
+(the same seeds and the same policy draws, so the records are the ones an
+uninterrupted run gives), up to ``worker_retries`` times in a row; after that
+:class:`WorkerDied` names ``--resume``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
+import re
 import time
 from collections import defaultdict
 from dataclasses import dataclass, field
@@ -35,7 +52,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from affsim.envs.commands import POLICIES
+from affsim.envs.commands import ENV_IDS, EVAL_ENV_IDS, POLICIES
 from affsim.envs.episode_log import EpisodeLog
 from affsim.envs.policies import PredictorPolicy, make_policy
 from affsim.envs.predictor import InformedPredictor, Predictor, is_informed
@@ -43,7 +60,7 @@ from tqdm import tqdm
 
 from affsim import envs  # noqa: F401  (registers the ids)
 from affsim.io import write_json
-from affsim.plugins import call_factory, predictor_label
+from affsim.plugins import call_factory, predictor_label, spec_name
 from affsim.sim.scoring import wilson_interval
 
 
@@ -59,14 +76,22 @@ class EvalConfig:
     split: str = "test"  # object split (overrides env_kwargs["split"])
     seed: int = 0  # episode i is reset(seed=seed + i); the policy is seeded with it too
     workers: int = 1  # sub-environments; > 1 runs an AsyncVectorEnv
-    out: str | None = None  # JSON path; None: reports/eval/{env}_{policy}_{split}.json
+    # JSON path; None: reports/eval/{env}_{policy}_{split}_seed{seed}.json (see out_path)
+    out: str | None = None
     env_kwargs: dict[str, Any] = field(default_factory=dict)  # further env kwargs (JSON values)
     # "MODULE:FACTORY" or "PATH.py:FACTORY" returning a Predictor, or a Predictor
     # (or InformedPredictor) object itself (policy "predictor")
     predictor: Any = None
     predictor_kwargs: dict[str, Any] = field(default_factory=dict)  # the factory's kwargs (JSON)
     resume: bool = False  # continue the records in out_path's .jsonl (same settings) if any
+    overwrite: bool = False  # replace an existing out_path (else an existing one is an error)
     progress: bool = True  # a tqdm bar on stderr: episodes/s and the running success
+    # Questions: train/closed/paraphrase/open; None: env_kwargs' if given, else
+    # closed (the held-out questions; train on the train split), as eval-seg.
+    instruction_split: str | None = None
+    # workers > 1: fresh vector envs tried for one batch whose worker died, before giving up
+    worker_retries: int = 2
+    worker_timeout_s: float = 900.0  # a worker silent this long (reset or step) counts as dead
 
     def __post_init__(self) -> None:
         if self.policy is None:
@@ -95,15 +120,44 @@ class EvalConfig:
                 f"predictor_kwargs {self.predictor_kwargs!r} need a MODULE:FACTORY predictor, "
                 "not an object"
             )
+        if self.resume and self.overwrite:
+            raise ValueError("give --resume (continue OUT) or --overwrite (replace it), not both")
+        if self.worker_retries < 0:
+            raise ValueError(f"worker_retries must be >= 0, got {self.worker_retries}")
+        if not self.worker_timeout_s > 0:
+            raise ValueError(f"worker_timeout_s must be positive, got {self.worker_timeout_s}")
+        given = self.env_kwargs.get("instruction_split")
+        if self.instruction_split is not None and given not in (None, self.instruction_split):
+            raise ValueError(
+                f"instruction_split {self.instruction_split!r} and env_kwargs' "
+                f"instruction_split {given!r} differ: give one"
+            )
         json.dumps(self.env_kwargs)  # kwargs must be JSON-serialisable: fail early if not
         json.dumps(self.predictor_kwargs)
 
     @property
+    def questions(self) -> str:
+        """The instruction split asked: given, or closed (train on the train split)."""
+        given = self.instruction_split or self.env_kwargs.get("instruction_split")
+        return given or default_instruction_split(self.split)
+
+    @property
+    def policy_name(self) -> str:
+        """``oracle``, ``random`` or ``predictor-NAME`` (a spec's ``module.Factory``), for file names."""
+        if self.policy != "predictor":
+            return str(self.policy)
+        p = self.predictor
+        return "predictor-" + (spec_name(p) if isinstance(p, str) else predictor_label(p))
+
+    @property
     def out_path(self) -> Path:
+        """The summary JSON: ``out``, or a name of env, policy, split, seed (and questions)."""
         if self.out is not None:
             return Path(self.out)
-        name = self.env.split("/")[-1]
-        return Path("reports/eval") / f"{name}_{self.policy}_{self.split}.json"
+        parts = [self.env.split("/")[-1], self.policy_name, self.split, f"seed{self.seed}"]
+        if self.questions != default_instruction_split(self.split):
+            parts.append(self.questions)
+        return Path("reports/eval") / f"{safe_name('_'.join(parts))}.json"
 
     @property
     def records_path(self) -> Path:
@@ -118,7 +172,21 @@ class EvalConfig:
         return predictor_label(self.predictor)
 
     def make_kwargs(self) -> dict[str, Any]:
-        return {**self.env_kwargs, "split": self.split}
+        return {**self.env_kwargs, "split": self.split, "instruction_split": self.questions}
+
+
+def default_instruction_split(split: str) -> str:
+    """The questions both evaluators ask by default: closed, or train on the train split."""
+    return "train" if split == "train" else "closed"
+
+
+def safe_name(text: str) -> str:
+    """``text`` with every run of characters other than letters, digits, ``.``, ``-``, ``_`` as ``_``."""
+    return re.sub(r"[^\w.-]+", "_", text).strip("_.") or "eval"
+
+
+class WorkerDied(RuntimeError):
+    """A worker of the vector env died again and again on the same batch (message names --resume)."""
 
 
 @dataclass(frozen=True)
@@ -282,6 +350,8 @@ def run(cfg: EvalConfig, *, progress: bool | None = None) -> EvalResult:
         cfg: what to evaluate.
         progress: show the tqdm bar; None: ``cfg.progress``.
     """
+    check_env(cfg.env)
+    check_output(cfg)
     kwargs = cfg.make_kwargs()
     probe = gym.make(cfg.env, **kwargs)  # builds no scene until reset
     predictor = cfg.predictor
@@ -314,6 +384,23 @@ def run(cfg: EvalConfig, *, progress: bool | None = None) -> EvalResult:
     return EvalResult(summary, records, Path(out))
 
 
+def check_output(cfg: EvalConfig) -> None:
+    """Refuse to replace an earlier run's output unless told (``overwrite``) or resuming.
+
+    Raises:
+        FileExistsError: ``cfg.out_path`` or its .jsonl exists, naming
+            ``--overwrite`` and ``--resume``.
+    """
+    if cfg.overwrite or cfg.resume:
+        return
+    there = [p for p in (cfg.out_path, cfg.records_path) if p.exists()]
+    if there:
+        raise FileExistsError(
+            f"{there[0]} exists (an earlier run's results): give --overwrite to replace it, "
+            "--resume to continue a stopped run, or another --out"
+        )
+
+
 def _episodes(cfg: EvalConfig, kwargs: dict, probe, policy, bar: _Progress, start: int) -> None:
     """Run episodes ``start .. cfg.episodes - 1``, handing each finished one to ``bar``."""
     if start >= cfg.episodes:
@@ -331,36 +418,97 @@ def _episodes(cfg: EvalConfig, kwargs: dict, probe, policy, bar: _Progress, star
             env.close()
     else:
         probe.close()
-        # Every step ends every episode, and each batch is reset with explicit seeds.
-        # Spawned workers: a forked child of a process that has rendered can hang in EGL.
-        venv = gym.make_vec(
-            cfg.env,
-            num_envs=cfg.workers,
-            vectorization_mode="async",
-            vector_kwargs={
-                "autoreset_mode": gym.vector.AutoresetMode.DISABLED,
-                "context": "spawn",
-                "shared_memory": False,  # gymnasium 1.4 returns a stale Text from shared memory
-            },
-            **kwargs,
-        )
-        try:
-            for first in range(start, cfg.episodes, cfg.workers):
-                seeds = [cfg.seed + first + j for j in range(cfg.workers)]
-                m = min(cfg.workers, cfg.episodes - first)
-                obs_b, info_b = venv.reset(seed=seeds)
-                obs = [_unbatch(obs_b, j) for j in range(m)]
-                infos = [_unbatch(info_b, j) for j in range(m)]
-                # only the m real episodes are planned: the policy's generator then
-                # draws what one worker's run would, and a resumed run continues it
-                actions, plans = _act_all(policy, obs, infos)
-                pad = np.repeat(actions[:1], cfg.workers - m, axis=0)
-                _, _, _, _, step_b = venv.step(np.concatenate([actions, pad]).astype(np.float32))
-                bar.add(
-                    [_record(first + j, seeds[j], _unbatch(step_b, j), plans[j]) for j in range(m)]
+        _vector_episodes(cfg, kwargs, policy, bar, start)
+
+
+# What a dead worker looks like from the parent: its pipe closed (EOF, reset), or silence.
+_WORKER_FAILURES = (EOFError, ConnectionError, BrokenPipeError, multiprocessing.TimeoutError)
+
+
+def _make_vector_env(cfg: EvalConfig, kwargs: dict) -> gym.vector.VectorEnv:
+    # Every step ends every episode, and each batch is reset with explicit seeds.
+    # Spawned workers: a forked child of a process that has rendered can hang in EGL.
+    return gym.make_vec(
+        cfg.env,
+        num_envs=cfg.workers,
+        vectorization_mode="async",
+        vector_kwargs={
+            "autoreset_mode": gym.vector.AutoresetMode.DISABLED,
+            "context": "spawn",
+            "shared_memory": False,  # gymnasium 1.4 returns a stale Text from shared memory
+        },
+        **kwargs,
+    )
+
+
+def _dead_workers(venv) -> str:
+    codes = [(i, p.exitcode) for i, p in enumerate(getattr(venv, "processes", ()))]
+    dead = [f"worker {i} (exit code {c})" for i, c in codes if c is not None]
+    return ", ".join(dead) or "a worker (no answer)"
+
+
+def _shut(venv) -> None:
+    """Close a vector env whose worker died: never wait on a pipe, end every process."""
+    try:
+        venv.close(terminate=True)
+    except Exception:  # a dead pipe can fail the close itself; the processes still go
+        for p in getattr(venv, "processes", ()):
+            if p.is_alive():
+                p.kill()
+            p.join(timeout=10)
+
+
+def _vector_episodes(cfg: EvalConfig, kwargs: dict, policy, bar: _Progress, start: int) -> None:
+    """Episodes ``start ..`` in batches of ``cfg.workers``; a dead worker's batch is run again."""
+    rng = getattr(policy, "rng", None)
+    first, failures = start, 0
+    venv = _make_vector_env(cfg, kwargs)
+    try:
+        while first < cfg.episodes:
+            # the policy's draws before this batch: a retried batch plans exactly as the first try
+            state = rng.bit_generator.state if rng is not None else None
+            try:
+                bar.add(_batch(cfg, venv, policy, first))
+            except _WORKER_FAILURES as err:
+                who = _dead_workers(venv)
+                _shut(venv)
+                if rng is not None:
+                    rng.bit_generator.state = state
+                failures += 1
+                last = min(first + cfg.workers, cfg.episodes) - 1
+                if failures > cfg.worker_retries:
+                    raise WorkerDied(
+                        f"{who} of the {cfg.workers}-worker vector env died at episodes "
+                        f"{first}-{last} ({failures} tries, {type(err).__name__}); the "
+                        f"{first} finished episodes are in {cfg.records_path}: run the same "
+                        "command with --resume to continue"
+                    ) from err
+                tqdm.write(
+                    f"affsim eval-policy: {who} died at episodes {first}-{last}; running them "
+                    f"again in a fresh vector env (try {failures + 1} of {cfg.worker_retries + 1})"
                 )
-        finally:
-            venv.close()
+                venv = _make_vector_env(cfg, kwargs)
+                continue
+            first, failures = first + cfg.workers, 0
+    finally:
+        _shut(venv)
+
+
+def _batch(cfg: EvalConfig, venv, policy, first: int) -> list[dict[str, Any]]:
+    """One batch: episodes ``first .. first + workers - 1`` (fewer at the end), their records."""
+    seeds = [cfg.seed + first + j for j in range(cfg.workers)]
+    m = min(cfg.workers, cfg.episodes - first)
+    venv.reset_async(seed=seeds)
+    obs_b, info_b = venv.reset_wait(timeout=cfg.worker_timeout_s)
+    obs = [_unbatch(obs_b, j) for j in range(m)]
+    infos = [_unbatch(info_b, j) for j in range(m)]
+    # only the m real episodes are planned: the policy's generator then
+    # draws what one worker's run would, and a resumed run continues it
+    actions, plans = _act_all(policy, obs, infos)
+    pad = np.repeat(actions[:1], cfg.workers - m, axis=0)
+    venv.step_async(np.concatenate([actions, pad]).astype(np.float32))
+    _, _, _, _, step_b = venv.step_wait(timeout=cfg.worker_timeout_s)
+    return [_record(first + j, seeds[j], _unbatch(step_b, j), plans[j]) for j in range(m)]
 
 
 def evaluate_policy(
@@ -454,8 +602,6 @@ def config_from_args(args: argparse.Namespace) -> EvalConfig:
         raise ValueError(f"--env-kwargs must be a JSON object, got {args.env_kwargs!r}")
     if args.categories:
         kwargs["categories"] = [c for c in args.categories.split(",") if c]
-    if args.instruction_split:
-        kwargs["instruction_split"] = args.instruction_split
     try:
         predictor_kwargs = json.loads(args.predictor_kwargs)
     except json.JSONDecodeError as err:
@@ -466,6 +612,8 @@ def config_from_args(args: argparse.Namespace) -> EvalConfig:
         env=args.env,
         policy=args.policy,
         resume=bool(getattr(args, "resume", False)),
+        overwrite=bool(getattr(args, "overwrite", False)),
+        instruction_split=args.instruction_split or None,
         progress=not getattr(args, "no_progress", False),
         episodes=args.episodes,
         split=args.split,
@@ -478,6 +626,22 @@ def config_from_args(args: argparse.Namespace) -> EvalConfig:
     )
 
 
+def check_env(env_id: str) -> None:
+    """``env_id`` must be a registered one-step env: else a ``ValueError`` saying what to use."""
+    if not isinstance(env_id, str) or env_id not in gym.registry:
+        ids = sorted(i for i in gym.registry if i.startswith("affsim/")) or list(ENV_IDS)
+        raise ValueError(
+            f"--env {env_id!r} is not a registered env id; the affsim ids are: {', '.join(ids)}"
+        )
+    if env_id in ENV_IDS and env_id not in EVAL_ENV_IDS:
+        raise ValueError(
+            f"--env {env_id} is a multi-step control env (an RL agent moves the gripper step by "
+            "step), and eval-policy's policies plan one whole action per episode: use --env "
+            "affsim/Grasp-v0 (the same grasp-and-lift task in one step) or affsim/Touch-v0; "
+            "train and evaluate RL agents on GraspControl-v0 with python -m affsim.benchmarks.rl"
+        )
+
+
 def check_env_kwargs(cfg: EvalConfig) -> None:
     """Make ``cfg.env`` with its kwargs once: a bad one is a ``ValueError`` naming ``--env-kwargs``.
 
@@ -485,9 +649,10 @@ def check_env_kwargs(cfg: EvalConfig) -> None:
     valid ones, or a value of the wrong type) says what is wrong; the CLI
     prints it as one line instead of a traceback.  Builds no scene.
     """
+    check_env(cfg.env)
     try:
         gym.make(cfg.env, **cfg.make_kwargs()).close()
-    except (TypeError, gym.error.Error) as err:
+    except (TypeError, ValueError, gym.error.Error) as err:
         raise ValueError(f"--env {cfg.env} --env-kwargs {cfg.env_kwargs}: {err}") from None
 
 

@@ -64,12 +64,14 @@ class EvalSegConfig:
     threshold: float = DEFAULT_THRESHOLD  # binary mask = scores >= threshold
     batch_size: int = 8  # clouds per predict_batch call
     max_items: int | None = None  # evaluate only the first N items (a quick look)
-    out: str | None = None  # JSON path; None: reports/eval-seg/<checkpoint stem>-<split>.json
+    # JSON path; None: reports/eval-seg/{name}_{split}.json (see out_path)
+    out: str | None = None
     device: str = "cpu"  # torch device of the model
     # instead of a checkpoint: "MODULE:FACTORY" / "PATH.py:FACTORY" (called with
     # predictor_kwargs), or a predictor object itself (the Python API)
     predictor: Any = None
     predictor_kwargs: dict[str, Any] = field(default_factory=dict)  # the factory's kwargs (JSON)
+    overwrite: bool = False  # replace an existing out_path (else an existing one is an error)
 
     def __post_init__(self) -> None:
         if (self.checkpoint is None) == (self.predictor is None):
@@ -113,21 +115,88 @@ class EvalSegConfig:
             )
 
     @property
+    def questions(self) -> str:
+        """The instruction split asked: given, or closed (train on the train split)."""
+        return self.instruction_split or ("train" if self.split == "train" else "closed")
+
+    @property
     def out_path(self) -> Path:
-        """Where the JSON goes."""
+        """Where the JSON goes: ``out``, or a name of what made it.
+
+        ``reports/eval-seg/{name}_{split}.json``, with the views, the questions,
+        the question style and ``first{max_items}`` added where they are not the
+        defaults (full; closed, or train on the train split; both; all items).
+        """
         if self.out is not None:
             return Path(self.out)
-        safe = re.sub(r"[^\w.-]+", "_", self.name).strip("_") or "predictor"
-        return Path("reports/eval-seg") / f"{safe}-{self.split}.json"
+        parts = [self.name, self.split]
+        if self.views != ("full",):
+            parts.append("+".join(self.views))
+        if self.questions != ("train" if self.split == "train" else "closed"):
+            parts.append(self.questions)
+        if self.style != "both":
+            parts.append(self.style)
+        if self.max_items is not None:
+            parts.append(f"first{self.max_items}")
+        safe = re.sub(r"[^\w.+-]+", "_", "_".join(parts)).strip("_.") or "predictor"
+        return Path("reports/eval-seg") / f"{safe}.json"
 
     @property
     def name(self) -> str:
-        """What is evaluated: the checkpoint's stem, ``module.Factory`` or the predictor's name."""
+        """What is evaluated: the checkpoint's name, ``module.Factory`` or the predictor's name."""
         if self.checkpoint is not None:
-            return Path(self.checkpoint).stem
+            return checkpoint_name(self.checkpoint)
         if isinstance(self.predictor, str):
             return spec_name(self.predictor)
         return predictor_label(self.predictor)
+
+
+# Folder (or file) names that say nothing of the model: the folder above names it.
+_GENERIC_CHECKPOINT_NAMES = (
+    "checkpoint",
+    "checkpoints",
+    "best",
+    "last",
+    "latest",
+    "final",
+    "model",
+    "config",
+    "train_state",
+)
+
+
+def checkpoint_name(path: str | Path) -> str:
+    """A checkpoint's name for reports: its folder's name (``model/checkpoints/adllm`` -> adllm).
+
+    A training run's ``runs/r1/checkpoint`` is ``r1``, a file of a checkpoint
+    folder (``.../adllm/model.safetensors``) names the folder, and any other
+    file its stem.
+    """
+    p = Path(path)
+    for _ in range(2):  # runs/r1/checkpoint/model.safetensors -> checkpoint -> r1
+        if _bare(p).lower() in _GENERIC_CHECKPOINT_NAMES and p.parent.name:
+            p = p.parent
+    return _bare(p) or str(path)
+
+
+def _bare(p: Path) -> str:
+    # a weights file loses its suffix; a folder keeps its dots (adllm.v2)
+    return (
+        p.stem if p.suffix in (".safetensors", ".json", ".pt", ".pth", ".bin", ".ckpt") else p.name
+    )
+
+
+def check_output(cfg: EvalSegConfig) -> None:
+    """Refuse to replace an earlier evaluation's JSON unless ``cfg.overwrite``.
+
+    Raises:
+        FileExistsError: naming ``--overwrite``.
+    """
+    if not cfg.overwrite and cfg.out_path.exists():
+        raise FileExistsError(
+            f"{cfg.out_path} exists (an earlier evaluation's results): give --overwrite to "
+            "replace it, or another --out (eval-seg has no --resume: it reruns in full)"
+        )
 
 
 @dataclass(frozen=True)
@@ -342,7 +411,16 @@ def run_eval_seg(cfg: EvalSegConfig) -> SegEvalResult:
             predictor cannot be made.
     """
     if cfg.checkpoint is not None and not Path(cfg.checkpoint).exists():
-        raise FileNotFoundError(f"checkpoint {cfg.checkpoint} does not exist")
+        raise FileNotFoundError(
+            f"--checkpoint {cfg.checkpoint} does not exist (a checkpoint folder holds config.json "
+            "and model.safetensors, e.g. model/checkpoints/adllm)"
+        )
+    if not Path(cfg.data).is_dir():
+        raise FileNotFoundError(
+            f"--data {cfg.data} is not a folder: build a dataset first (affsim dataset build "
+            f"--out {cfg.data}) or give the folder of one"
+        )
+    check_output(cfg)
     dataset = IrasDataset(
         cfg.data,
         cfg.split,
@@ -520,6 +598,7 @@ def config_from_args(args: argparse.Namespace) -> EvalSegConfig:
         max_items=args.max_items,
         out=args.out,
         device=args.device,
+        overwrite=bool(getattr(args, "overwrite", False)),
     )
 
 

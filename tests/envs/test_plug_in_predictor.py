@@ -101,6 +101,8 @@ def test_three_lines_of_python(scratch: Path, monkeypatch) -> None:
     result = ev("affsim/Touch-v0", predictor=Factory(), episodes=2, env_kwargs=SMALL)
     assert result.summary["policy"] == "predictor" and result.summary["episodes"] == 2
     assert result.summary["predictor"] == "Factory" and result.out.exists()
+    # named by what made it: env, predictor, split, seed
+    assert result.out == Path("reports/eval/Touch-v0_predictor-Factory_test_seed0.json")
     assert ev is evaluate_policy
 
 

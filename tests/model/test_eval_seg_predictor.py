@@ -48,7 +48,7 @@ def test_eval_seg_takes_a_predictor_file(scratch: Path, data: Path, capsys) -> N
     argv = ["eval-seg", "--predictor", "./mypred.py:HeightPredictor", "--data", str(data)]
     assert main([*argv, "--predictor-kwargs", '{"power": 1.0}']) == 0
     printed = capsys.readouterr().out
-    out = scratch / "reports/eval-seg/mypred.HeightPredictor-test.json"
+    out = scratch / "reports/eval-seg/mypred.HeightPredictor_test.json"
     assert (
         "| mypred.HeightPredictor |" in printed and f"wrote {out.relative_to(scratch)}" in printed
     )

@@ -149,7 +149,16 @@ def test_random_predictor_contract() -> None:
 
 def test_config_validation_quotes_bad_values() -> None:
     ok = {"checkpoint": "runs/a/best.pt", "data": "ds"}
-    assert EvalSegConfig(**ok).out_path == Path("reports/eval-seg/best-test.json")
+    # named by the run folder, not the generic file or folder name ("best", "checkpoint")
+    assert EvalSegConfig(**ok).out_path == Path("reports/eval-seg/a_test.json")
+    folder = {"checkpoint": "model/checkpoints/adllm", "data": "ds"}
+    assert EvalSegConfig(**folder).out_path == Path("reports/eval-seg/adllm_test.json")
+    run = {"checkpoint": "runs/r1/checkpoint", "data": "ds", "views": ("full", "partial")}
+    assert EvalSegConfig(**run).name == "r1"
+    assert EvalSegConfig(checkpoint="m/adllm.v2/model.safetensors", data="d").name == "adllm.v2"
+    assert EvalSegConfig(**run).out_path == Path("reports/eval-seg/r1_test_full+partial.json")
+    few = {**folder, "instruction_split": "open", "max_items": 5}
+    assert EvalSegConfig(**few).out_path == Path("reports/eval-seg/adllm_test_open_first5.json")
     assert EvalSegConfig(**ok, views=["full", "partial"]).views == ("full", "partial")
     for bad, match in (
         ({"split": "dev"}, "'dev'"),

@@ -1,8 +1,9 @@
-"""``make demo``: the main job on the embedded defaults.
+"""``affsim gallery``: the procedural object library, drawn.
 
 Builds one object of every category from the procedural library, writes a
 contact sheet and one region picture per category into a report folder, and
-prints the part-to-affordance table.
+prints the part-to-affordance table.  (``make demo``, the benchmark demo in
+:mod:`affsim.benchmarks.demo`, includes this gallery in its report.)
 """
 
 from __future__ import annotations
@@ -19,20 +20,20 @@ from affsim.objects import make_object
 
 
 @dataclass(frozen=True)
-class DemoConfig:
-    """Demo settings."""
+class GalleryConfig:
+    """``affsim gallery``."""
 
-    out: Path = Path("reports/demo")  # report folder
+    out: Path = Path("reports/gallery")  # report folder
     seed: int = 0  # object seed for every category
 
 
-def run(cfg: DemoConfig) -> Path:
-    """Write the demo report and return the path of its index page."""
+def run(cfg: GalleryConfig) -> Path:
+    """Write the gallery report and return the path of its index page."""
     from affsim.viz import draw_gallery, draw_object
 
     out = Path(cfg.out)
     (out / "objects").mkdir(parents=True, exist_ok=True)
-    objects, lines = [], ["# affsim demo: the procedural object library", ""]
+    objects, lines = [], ["# affsim gallery: the procedural object library", ""]
     start = time.perf_counter()
     for cat in tqdm(vocab.CATEGORIES, desc="objects", unit="category"):
         obj = make_object(cat, cfg.seed)
