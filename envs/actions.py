@@ -88,7 +88,17 @@ def check_action(action: object, shape: tuple[int, ...]) -> np.ndarray:
     n = int(np.prod(shape))
     accepted = f"exactly the action space's shape {shape} ({n} values)"
     try:
-        a = np.asarray(action, dtype=np.float64)
+        raw = np.asarray(action)
+    except (TypeError, ValueError):
+        raise TypeError(f"action must be numbers with {accepted}, got {action!r}") from None
+    # Checked before the cast: asarray(complex, float64) drops the imaginary
+    # part with only a warning.
+    if np.iscomplexobj(raw):
+        raise TypeError(
+            f"action must be real numbers, not complex, with {accepted}, got {action!r}"
+        )
+    try:
+        a = raw.astype(np.float64)
     except (TypeError, ValueError):
         raise TypeError(f"action must be numbers with {accepted}, got {action!r}") from None
     if a.shape != shape:
