@@ -44,6 +44,7 @@ import argparse
 import json
 import multiprocessing
 import re
+import sys
 import time
 from collections import defaultdict
 from dataclasses import dataclass, field
@@ -56,6 +57,7 @@ from affsim.envs.commands import ENV_IDS, EVAL_ENV_IDS, POLICIES
 from affsim.envs.episode_log import EpisodeLog
 from affsim.envs.policies import PredictorPolicy, make_policy
 from affsim.envs.predictor import InformedPredictor, Predictor, is_informed
+from gymnasium.vector.async_vector_env import AsyncState
 from tqdm import tqdm
 
 from affsim import envs  # noqa: F401  (registers the ids)
@@ -447,15 +449,20 @@ def _dead_workers(venv) -> str:
     return ", ".join(dead) or "a worker (no answer)"
 
 
-def _shut(venv) -> None:
-    """Close a vector env whose worker died: never wait on a pipe, end every process."""
+def _shut(venv, failed: bool = False) -> None:
+    """Close a vector env; one whose worker died without waiting on any pipe."""
+    if failed and hasattr(venv, "_state"):
+        # Gymnasium's close would first wait for the pending reset/step answer,
+        # which a dead worker's pipe turns into an EOFError (and a warning).
+        venv._state = AsyncState.DEFAULT
     try:
-        venv.close(terminate=True)
+        venv.close(terminate=failed)
     except Exception:  # a dead pipe can fail the close itself; the processes still go
         for p in getattr(venv, "processes", ()):
             if p.is_alive():
                 p.kill()
             p.join(timeout=10)
+        venv.closed = True  # else its __del__ tries again, at exit, with a traceback
 
 
 def _vector_episodes(cfg: EvalConfig, kwargs: dict, policy, bar: _Progress, start: int) -> None:
@@ -471,7 +478,7 @@ def _vector_episodes(cfg: EvalConfig, kwargs: dict, policy, bar: _Progress, star
                 bar.add(_batch(cfg, venv, policy, first))
             except _WORKER_FAILURES as err:
                 who = _dead_workers(venv)
-                _shut(venv)
+                _shut(venv, failed=True)
                 if rng is not None:
                     rng.bit_generator.state = state
                 failures += 1
@@ -485,7 +492,8 @@ def _vector_episodes(cfg: EvalConfig, kwargs: dict, policy, bar: _Progress, star
                     ) from err
                 tqdm.write(
                     f"affsim eval-policy: {who} died at episodes {first}-{last}; running them "
-                    f"again in a fresh vector env (try {failures + 1} of {cfg.worker_retries + 1})"
+                    f"again in a fresh vector env (try {failures + 1} of {cfg.worker_retries + 1})",
+                    file=sys.stderr,
                 )
                 venv = _make_vector_env(cfg, kwargs)
                 continue
