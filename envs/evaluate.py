@@ -159,7 +159,7 @@ class EvalConfig:
         parts = [self.env.split("/")[-1], self.policy_name, self.split, f"seed{self.seed}"]
         if self.questions != default_instruction_split(self.split):
             parts.append(self.questions)
-        return Path("reports/eval") / f"{safe_name('_'.join(parts))}.json"
+        return Path("reports/eval") / f"{'_'.join(safe_name(p) for p in parts)}.json"
 
     @property
     def records_path(self) -> Path:
