@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import pickle
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -191,7 +192,16 @@ def _resolve(path: str | Path) -> Path:
 def read_info(path: str | Path) -> CheckpointInfo:
     """The config of a checkpoint folder, validated."""
     path = _resolve(path)
-    config = json.loads((path / "config.json").read_text())
+    where = path / "config.json"
+    damaged = "it is damaged or was not written by affsim; restore it or retrain"
+    try:
+        config = json.loads(where.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise CorruptCheckpointError(f"{where} is not valid JSON ({e}): {damaged}") from None
+    if not isinstance(config, dict):
+        raise CorruptCheckpointError(
+            f"{where} must hold a JSON object, got {type(config).__name__}: {damaged}"
+        )
     if config.get("format") != FORMAT:
         raise ValueError(f"{path} is not an affsim checkpoint (format {config.get('format')!r})")
     if config.get("affordances") != list(vocab.AFFORDANCES):
@@ -204,12 +214,17 @@ def read_info(path: str | Path) -> CheckpointInfo:
             f"{path / 'config.json'} lacks a field ({', '.join(missing)}): it is damaged or was "
             "not written by affsim; restore it or retrain"
         )
+    step = config["step"]
+    if not isinstance(step, int) or isinstance(step, bool) or step < 0:
+        raise CorruptCheckpointError(
+            f"{where}: step must be a non-negative integer, got {step!r}: {damaged}"
+        )
     return CheckpointInfo(
         path=path,
         kind=config["kind"],
         model_config=config["model_config"],
         train_config=config["train_config"],
-        step=int(config["step"]),
+        step=step,
         metrics=config.get("metrics", {}),
     )
 
@@ -325,7 +340,22 @@ def load_checkpoint(
 def load_train_state(path: str | Path) -> dict | None:
     """The optimiser/schedule state of a checkpoint, or None (a release)."""
     f = _resolve(path) / "train_state.pt"
-    return torch.load(f, map_location="cpu", weights_only=True) if f.exists() else None
+    if not f.exists():
+        return None
+    try:
+        return torch.load(f, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as e:
+        # weights_only refuses anything but tensors and plain containers: nothing ran.
+        first = (str(e).strip().splitlines() or [""])[0][:200]
+        raise pickle.UnpicklingError(
+            f"{f} holds objects other than tensors and plain data, refused unread ({first}): "
+            "restore it, or delete the run folder to start over"
+        ) from None
+    except (RuntimeError, EOFError, ValueError, OSError) as e:
+        raise CorruptCheckpointError(
+            f"{f} is not a readable training state ({type(e).__name__}: {str(e)[:200]}): "
+            "the file is damaged; restore it, or delete the run folder to start over"
+        ) from None
 
 
 def release_checkpoint(

@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 from collections import OrderedDict
 from dataclasses import dataclass
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 import numpy as np
 
@@ -125,12 +125,44 @@ def load_manifest(root: str | Path) -> dict:
             f"{path} not found: build the dataset first (affsim dataset build --out {root}) "
             "or finish an interrupted build by running the same command again"
         )
-    manifest = json.loads(path.read_text())
+    damaged = "it is damaged or was not written by affsim; rebuild the dataset"
+    try:
+        manifest = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise ValueError(f"{path} is not valid JSON ({e}): {damaged}") from None
+    if not isinstance(manifest, dict):
+        raise ValueError(
+            f"{path} must hold a JSON object, got {type(manifest).__name__}: {damaged}"
+        )
     if manifest.get("format") != "affsim-dataset-v1":
         raise ValueError(
             f"{path} is not an affsim dataset manifest (format {manifest.get('format')!r})"
         )
+    _check_manifest_fields(manifest, path, damaged)
     return manifest
+
+
+def _check_manifest_fields(manifest: dict, path: Path, damaged: str) -> None:
+    """The fields the readers use, with their types; shard paths stay inside the folder."""
+    views = manifest.get("views")
+    if not isinstance(views, list) or not all(isinstance(v, str) for v in views):
+        raise ValueError(f"{path}: 'views' must be a list of view names, got {views!r}: {damaged}")
+    shards = manifest.get("shards")
+    if not isinstance(shards, list):
+        raise ValueError(f"{path}: 'shards' must be a list, got {shards!r}: {damaged}")
+    for i, sh in enumerate(shards):
+        if not isinstance(sh, dict):
+            raise ValueError(f"{path}: shard {i} must be an object, got {sh!r}: {damaged}")
+        for key in ("path", "split", "category"):
+            if not isinstance(sh.get(key), str):
+                raise ValueError(
+                    f"{path}: shard {i} lacks a string {key!r} (got {sh.get(key)!r}): {damaged}"
+                )
+        rel = PurePosixPath(sh["path"])
+        if rel.is_absolute() or ".." in rel.parts:
+            raise ValueError(
+                f"{path}: shard {i} path {sh['path']!r} must stay inside the dataset folder: {damaged}"
+            )
 
 
 def _views_of(arrays: dict[str, np.ndarray], views: tuple[str, ...]) -> list[int]:
