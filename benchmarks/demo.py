@@ -7,7 +7,8 @@ oracle, on held-out procedural objects, plus the real 3D AffordanceNet shapes
 (``../shared/data/real/affordancenet``, evaluation only, a few questions per
 pair) when they are present.  Writes a report
 folder (``index.md`` with the tables, PNG pictures of predicted vs true
-regions and of executed grasps) and prints the tables.
+regions and of executed grasps, and with the ``video`` extra a few-second MP4
+of an executed oracle grasp, :mod:`affsim.benchmarks.clip`) and prints the tables.
 
 Run: ``python -m affsim.benchmarks.demo [--out reports/demo]`` (``make demo``).
 """
@@ -20,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from affsim.benchmarks import real_shapes, segmentation, tasks
+from affsim.benchmarks import clip, real_shapes, segmentation, tasks
 from tqdm import tqdm
 
 from affsim.io import atomic_path, write_text
@@ -34,6 +35,7 @@ class DemoConfig:
     episodes: int = 8  # episodes per (env, policy)
     pictures: int = 4  # predicted-vs-true pictures
     grasps: int = 2  # executed-grasp pictures
+    clip: bool = True  # an MP4 of an executed oracle grasp (needs the video extra)
 
 
 def _save_rgb(rgb: np.ndarray, path: Path) -> Path:
@@ -108,7 +110,7 @@ def run(cfg: DemoConfig) -> Path:
     t0 = time.perf_counter()
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
-    steps = tqdm(total=5, desc="demo", unit="part")
+    steps = tqdm(total=6, desc="demo", unit="part")
     from affsim.gallery import GalleryConfig
     from affsim.gallery import run as gallery
 
@@ -134,6 +136,8 @@ def run(cfg: DemoConfig) -> Path:
     shots = []
     if "3D-ADLLM" in predictors:
         shots = grasp_pictures(cfg, predictors["3D-ADLLM"], out)
+    steps.update()
+    video = grasp_video(cfg, out)
     steps.update()
     steps.close()
     lines = [
@@ -172,12 +176,36 @@ def run(cfg: DemoConfig) -> Path:
                 f"![grasp]({p.name})",
                 "",
             ]
+    if isinstance(video, clip.Clip):
+        m = video.info
+        verdict = "success" if m["success"] else "failure"
+        lines += [
+            "",
+            "## An executed grasp, as a video (the oracle planner)",
+            "",
+            f'[{video.path.name}]({video.path.name}): **{m["category"]}**, "{m["question"]}" '
+            f"-> {verdict} (lifted {100 * m['lift_height']:.1f} cm by the {m['part'] or 'nothing'}); "
+            f"{video.frames} frames, {video.seconds:.1f} s to make",
+        ]
     index = write_text(out / "index.md", "\n".join(lines) + "\n")
     print(segmentation.to_markdown(seg))
     print()
     print(tasks.to_markdown(task))
+    if isinstance(video, clip.Clip):
+        print(f"video of an executed oracle grasp: {video.path} ({video.seconds:.1f} s)")
+    elif video:
+        print(video)
     print(f"report: {index}")
     return index
+
+
+def grasp_video(cfg: DemoConfig, out: Path) -> clip.Clip | str:
+    """The MP4 of an executed oracle grasp, or why there is none (a line to print)."""
+    if not cfg.clip:
+        return ""
+    if not clip.video_available():
+        return "no video: the video extra is not installed (pip install -e '.[video]')"
+    return clip.record_grasp(clip.ClipConfig(out=str(out)))
 
 
 def main(argv=None) -> None:
@@ -186,6 +214,7 @@ def main(argv=None) -> None:
     p.add_argument("--episodes", type=int, default=DemoConfig.episodes)
     p.add_argument("--seg-items", type=int, default=DemoConfig.seg_items)
     p.add_argument("--real-questions", type=int, default=DemoConfig.real_questions)
+    p.add_argument("--no-clip", action="store_true", help="no MP4 of an executed grasp")
     a = p.parse_args(argv)
     run(
         DemoConfig(
@@ -193,6 +222,7 @@ def main(argv=None) -> None:
             episodes=a.episodes,
             seg_items=a.seg_items,
             real_questions=a.real_questions,
+            clip=not a.no_clip,
         )
     )
 

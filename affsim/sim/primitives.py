@@ -15,6 +15,7 @@ penetration) and report it in the result rather than raising.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
@@ -183,8 +184,9 @@ def _set_hand(scene: Scene, pos: np.ndarray, quat: np.ndarray, *, teleport: bool
 class _Runner:
     """Steps the scene, records the trajectory, stops at a blow-up."""
 
-    def __init__(self, scene: Scene, every: int) -> None:
+    def __init__(self, scene: Scene, every: int, on_sample=None) -> None:
         self.scene, self.every, self.blowup = scene, every, ""
+        self.on_sample = on_sample
         self.log: dict[str, list] = {"time": [], "tcp": [], "object_pos": [], "object_quat": []}
         self.steps = 0
 
@@ -206,14 +208,29 @@ class _Runner:
                 self.blowup = _check_blowup(s)
                 if self.blowup:
                     return False
+                if self.on_sample is not None:
+                    self.on_sample(s)
         return True
 
     def trajectory(self) -> dict[str, np.ndarray]:
         return {k: np.asarray(v) for k, v in self.log.items()}
 
 
-def grasp(scene: Scene, pose: GraspPose, cfg: GraspConfig = GraspConfig()) -> GraspResult:
+def grasp(
+    scene: Scene,
+    pose: GraspPose,
+    cfg: GraspConfig = GraspConfig(),
+    on_sample: Callable[[Scene], None] | None = None,
+) -> GraspResult:
     """Execute a grasp at ``pose`` (TCP position, hand rotation, opening width).
+
+    Args:
+        scene: the scene to act in (its state is changed).
+        pose: where and how to grasp.
+        cfg: the primitive's phases and thresholds.
+        on_sample: called with the scene at every trajectory sample (every
+            ``cfg.record_every`` physics steps), e.g. to render a video frame;
+            it must only read the state.
 
     Returns a GraspResult; never raises on a physics failure.
     """
@@ -229,7 +246,7 @@ def grasp(scene: Scene, pose: GraspPose, cfg: GraspConfig = GraspConfig()) -> Gr
     _set_hand(scene, pre, quat, teleport=True)
     mujoco.mj_forward(m, d)
     com0 = d.xipos[scene.object_body].copy()
-    run = _Runner(scene, cfg.record_every)
+    run = _Runner(scene, cfg.record_every, on_sample)
     phase = "approach"
     ok = run.run(steps(cfg.approach_time), lambda u: pre + u * (target - pre))
     contacts: tuple[Contact, ...] = ()
