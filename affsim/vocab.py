@@ -19,6 +19,7 @@ Unknown names raise ``ValueError`` listing the valid ones.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable
 from types import MappingProxyType
 
@@ -211,6 +212,48 @@ def canonical_category(name: str) -> str:
         if key in lowered:
             return lowered[key]
     raise _unknown("category", name, CATEGORIES)
+
+
+# A category name outside the 23 (an imported object's "Kettle"): a letter, then
+# letters, digits, spaces, "_" or "-", at most this many characters.
+MAX_CATEGORY_NAME = 64
+_NEW_CATEGORY = re.compile(r"[A-Za-z][A-Za-z0-9 _-]*")
+
+
+def is_known_category(name: str) -> bool:
+    """Whether ``name`` spells one of the 23 AffordanceNet categories (any case)."""
+    try:
+        canonical_category(name)
+    except ValueError:
+        return False
+    return True
+
+
+def object_category(name: str) -> str:
+    """The category of an object: one of the 23 canonically spelt, or a new name as given.
+
+    Imported objects may belong to categories 3D AffordanceNet does not have
+    ("Kettle"); such a name is kept as written (stripped), after checking it
+    is a plain name.
+
+    Raises:
+        ValueError: a name that is empty, too long or has characters other
+            than letters, digits, spaces, "_" and "-" (the message quotes it).
+    """
+    if isinstance(name, str) and is_known_category(name):
+        return canonical_category(name)
+    text = name.strip() if isinstance(name, str) else name
+    if (
+        not isinstance(text, str)
+        or len(text) > MAX_CATEGORY_NAME
+        or not _NEW_CATEGORY.fullmatch(text)
+    ):
+        raise ValueError(
+            f"category must be one of the 23 ({', '.join(CATEGORIES)}) or a new name of "
+            f"1-{MAX_CATEGORY_NAME} letters, digits, spaces, '_' or '-' starting with a "
+            f"letter (e.g. 'Kettle'), got {name!r}"
+        )
+    return text
 
 
 def category_affordances(category: str) -> tuple[str, ...]:

@@ -26,6 +26,7 @@ import numpy as np
 from affsim.envs import render as draw
 from affsim.envs.actions import Workspace, check_action
 from affsim.envs.config import EnvConfig
+from affsim.envs.objects import ObjectPool, PoolObject
 from affsim.envs.registration import InstructionText, warn_if_next_step
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
@@ -75,6 +76,7 @@ class _Episode:
     region_geoms: np.ndarray  # visual geom ids of the region's parts
     view_centre: np.ndarray
     view_radius: float
+    object_id: str = ""  # the object's id (objects=), or "{category}/{seed}" (procedural)
     done: bool = False
     overlay: dict[str, Any] = field(default_factory=dict)  # what render() draws of the action
 
@@ -104,9 +106,17 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
         self.render_mode = render_mode
         self.config = EnvConfig.from_kwargs(self.config_task or self.task, kwargs)
         self.scene_config = SceneConfig()
-        pairs = self.config.pairs()
-        self._categories = tuple(dict.fromkeys(c for c, _ in pairs))
-        self._affordances = {c: tuple(a for cc, a in pairs if cc == c) for c in self._categories}
+        # objects=: a library, paths or instances (affsim.envs.objects); else procedural.
+        self._pool = ObjectPool(self.config) if self.config.objects else None
+        if self._pool is not None:
+            self._categories = self._pool.categories
+            self._affordances = {}
+        else:
+            pairs = self.config.pairs()
+            self._categories = tuple(dict.fromkeys(c for c, _ in pairs))
+            self._affordances = {
+                c: tuple(a for cc, a in pairs if cc == c) for c in self._categories
+            }
         self.observation_space = self._observation_space()
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.action_dim,), dtype=np.float32)
         self._sensor = PointCloudSensor(self.config.camera_config())
@@ -135,12 +145,13 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
 
     # ------------------------------------------------------------------ reset
 
-    def _entry(self, category: str, seed: int) -> _Entry:
-        key = (category, seed)
+    def _entry(self, category: str, seed: int, item: PoolObject | None = None) -> _Entry:
+        """The cached scene of procedural ``(category, seed)``, or of ``item`` (by its id)."""
+        key = (category, seed) if item is None else ("object", item.object_id)
         entry = self._entries.get(key)
         if entry is None:
             entry = self._entries[key] = _Entry.build(
-                make_object(category, seed), self.scene_config
+                make_object(category, seed) if item is None else item.obj, self.scene_config
             )
             while len(self._entries) > self.config.max_cached_scenes:
                 self._entries.popitem(last=False)
@@ -157,6 +168,8 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
         unknown = sorted(set(options) - set(RESET_OPTIONS), key=repr)
         if unknown:
             raise ValueError(f"unknown reset options {unknown}; valid: {', '.join(RESET_OPTIONS)}")
+        if self._pool is not None:
+            return self._draw_pool_episode(rng, options)
         # Always the same draws in the same order, whatever the options, so an
         # override changes only what it names.
         u_cat, u_aff = rng.random(2)
@@ -176,6 +189,37 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
                 self.config.objects_per_split - 1,
             )
         seed = self.config.object_seed(k)
+        question = self._question(rng, options, category, affordance)
+        return category, affordance, k, seed, question, None
+
+    def _draw_pool_episode(self, rng: np.random.Generator, options: Mapping[str, Any]):
+        """As :meth:`_draw_episode`, over ``objects=``: category, then object k, then affordance."""
+        assert self._pool is not None
+        u_cat, u_aff = rng.random(2)
+        category = self._categories[int(u_cat * len(self._categories))]
+        if "category" in options:
+            category = _option_name("category", options["category"], self._categories)
+        objs = self._pool.by_category[category]
+        k = int(rng.integers(len(objs)))
+        if "object_index" in options:
+            k = check_int(
+                f"reset option 'object_index' ({category} has {len(objs)} objects in this split)",
+                options["object_index"],
+                0,
+                len(objs) - 1,
+            )
+        item = objs[k]
+        affordance = item.affordances[int(u_aff * len(item.affordances))]
+        if "affordance" in options:
+            affordance = _option_name(
+                "affordance", options["affordance"], item.affordances, item.object_id
+            )
+        question = self._question(rng, options, category, affordance)
+        return category, affordance, k, int(item.obj.seed), question, item
+
+    def _question(
+        self, rng: np.random.Generator, options: Mapping[str, Any], category: str, affordance: str
+    ) -> str:
         pool = instructions.instructions(
             category, affordance, self.config.instruction_split, self.config.style
         )
@@ -187,7 +231,7 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
                 raise TypeError(f"reset option 'question' must be {accepted}, got {question!r}")
             if not self.observation_space["instruction"].contains(question):
                 raise ValueError(f"reset option 'question' must be {accepted}, got {question!r}")
-        return category, affordance, k, seed, question
+        return question
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -202,11 +246,12 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
         """
         super().reset(seed=seed)
         rng = self.np_random
-        category, affordance, k, obj_seed, question = self._draw_episode(rng, options or {})
+        drawn = self._draw_episode(rng, options or {})
+        category, affordance, k, obj_seed, question, item = drawn
         r = self.config.placement_range
         xy = rng.uniform(-r, r, size=2)
         yaw = float(rng.uniform(0.0, 2.0 * np.pi))
-        entry = self._entry(category, obj_seed)
+        entry = self._entry(category, obj_seed, item)
         scene = entry.scene
         scene.place_object(np.array([xy[0], xy[1], 0.0]), yaw)
         cloud = self._sensor.observe(scene, rng)
@@ -242,6 +287,7 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
             region_geoms=np.flatnonzero(scene.visual_geom & np.isin(scene.geom_part, region_parts)),
             view_centre=centre,
             view_radius=float(np.linalg.norm(corners - centre, axis=1).max()),
+            object_id=f"{category}/{obj_seed}" if item is None else item.object_id,
         )
         info = self._episode_info()
         info.update(
@@ -266,6 +312,7 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
             "question": ep.question,
             "object_index": ep.object_index,
             "object_seed": ep.object_seed,
+            "object_id": ep.object_id,
         }
 
     # ------------------------------------------------------------------- step
@@ -392,7 +439,7 @@ def _option_name(option: str, value: object, valid: tuple[str, ...], category: s
         raise TypeError(f"reset option {option!r} must name {accepted}, got {value!r}")
     try:
         if option == "category":
-            name = vocab.canonical_category(value)
+            name = vocab.object_category(value)  # a new category of objects= too
         else:
             name = vocab.canonical_affordance(value, allow_synonyms=False)
     except ValueError:

@@ -5,7 +5,8 @@ Every keyword argument of ``gym.make("affsim/...")`` is a field of
 booleans and lists of them), so an ``EnvSpec`` round-trips through
 ``to_json``/``from_json``.
 
-Object splits: the procedural object of an episode is
+Object splits: with ``objects`` (a library, paths or instances), by object id
+(:mod:`affsim.envs.objects`).  Otherwise the procedural object of an episode is
 ``make_object(category, seed)`` with ``seed = SPLIT_OFFSETS[split] + k`` and
 ``k`` drawn uniformly from ``range(objects_per_split)``.  The offsets are a
 million apart, so train, val and test never share an object.
@@ -13,13 +14,15 @@ million apart, so train, val and test never share an object.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+import os
+from dataclasses import asdict, dataclass, fields, replace
 from types import MappingProxyType
 from typing import Any
 
 from affsim import vocab
 from affsim.checks import check_bool, check_float, check_int
 from affsim.instructions import INSTRUCTION_SPLITS, STYLES
+from affsim.objects.labeled import LabeledObject
 from affsim.sim.scene import MAX_CAMERAS, MAX_IMAGE_HEIGHT, MAX_IMAGE_WIDTH, SceneConfig
 from affsim.sim.sensors import MAX_DEPTH_NOISE, MAX_POINTS, SAMPLERS, CameraConfig
 
@@ -68,14 +71,37 @@ def _names(value: Any, field: str) -> tuple[str, ...]:
     return out
 
 
+def _objects(value: Any) -> tuple:
+    """``objects`` as a tuple of path strings and LabeledObject instances."""
+    if isinstance(value, (str, os.PathLike, LabeledObject)):
+        value = (value,)
+    accepted = "a library folder, a list of library or object folders, or LabeledObject instances"
+    if not isinstance(value, (list, tuple)):
+        raise TypeError(f"objects must be {accepted}, got {value!r}")
+    out = []
+    for item in value:
+        if isinstance(item, os.PathLike):
+            item = os.fspath(item)
+        if not (isinstance(item, LabeledObject) or (isinstance(item, str) and item)):
+            raise TypeError(f"objects must be {accepted}; got the item {item!r}")
+        out.append(item)
+    return tuple(out)
+
+
 @dataclass(frozen=True)
 class EnvConfig:
     """Keyword arguments of affsim/Touch-v0 and affsim/Grasp-v0 (all JSON-serialisable)."""
 
     task: str = "grasp"  # "touch" or "grasp"; set by the env class, not by users
+    # Objects to draw instead of the procedural ones: a library folder (affsim import),
+    # a list of library or object folders, or (Python only, not JSON) LabeledObject
+    # instances; () = the procedural objects.  See affsim.envs.objects.
+    objects: Any = ()
     categories: tuple[str, ...] = ()  # categories to sample; () = every one the task has
     affordances: tuple[str, ...] = ()  # affordances to sample; () = every one the task has
-    split: str = "train"  # object split: "train", "val" or "test" (disjoint object seeds)
+    # object split: "train", "val" or "test" (disjoint object seeds, or object ids);
+    # with ``objects`` also "all" (every object)
+    split: str = "train"
     objects_per_split: int = 1000  # objects per category in the split: seeds offset + 0..n-1
     instruction_split: str = "train"  # "train", "closed", "paraphrase" or "open"
     style: str = "both"  # instruction style: "template", "reasoning" or "both"
@@ -107,24 +133,31 @@ class EnvConfig:
         if self.task not in TASKS:
             raise ValueError(f"task must be one of {TASKS}, got {self.task!r}")
         pairs = TASK_PAIRS[self.task]
-        cats = tuple(vocab.canonical_category(c) for c in _names(self.categories, "categories"))
-        bad = [c for c in cats if c not in pairs]
-        if bad:
-            raise ValueError(
-                f"categories {bad} have no {self.task} task; valid: {', '.join(pairs)}"
-            )
+        set_("objects", _objects(self.objects))
+        if self.objects:
+            # Any category an object may have; the object pool checks what is there.
+            cats = tuple(vocab.object_category(c) for c in _names(self.categories, "categories"))
+        else:
+            cats = tuple(vocab.canonical_category(c) for c in _names(self.categories, "categories"))
+            bad = [c for c in cats if c not in pairs]
+            if bad:
+                raise ValueError(
+                    f"categories {bad} have no {self.task} task; valid: {', '.join(pairs)}"
+                )
         set_("categories", tuple(dict.fromkeys(cats)))
         affs = tuple(
             vocab.canonical_affordance(a, allow_synonyms=False)
             for a in _names(self.affordances, "affordances")
         )
         set_("affordances", tuple(dict.fromkeys(affs)))
-        if not self.pairs():
+        if not self.objects and not self.pairs():
             raise ValueError(
                 f"no {self.task} pair has categories {list(self.categories) or 'any'} and affordances {list(self.affordances)}"
             )
-        if self.split not in SPLITS:
-            raise ValueError(f"split must be one of {SPLITS}, got {self.split!r}")
+        splits = (*SPLITS, "all") if self.objects else SPLITS
+        if self.split not in splits:
+            extra = "" if self.objects else " ('all' needs objects=)"
+            raise ValueError(f"split must be one of {splits}{extra}, got {self.split!r}")
         set_(
             "objects_per_split",
             check_int("objects_per_split", self.objects_per_split, 1, MAX_OBJECTS_PER_SPLIT),
@@ -195,7 +228,10 @@ class EnvConfig:
         self.camera_config()
 
     def pairs(self) -> tuple[tuple[str, str], ...]:
-        """The (category, affordance) pairs episodes are drawn from, in a fixed order."""
+        """The procedural (category, affordance) pairs episodes are drawn from, in a fixed order.
+
+        With ``objects`` the pairs come from the objects (:class:`affsim.envs.objects.ObjectPool`).
+        """
         table = TASK_PAIRS[self.task]
         cats = self.categories or tuple(table)
         return tuple(
@@ -223,8 +259,10 @@ class EnvConfig:
 
     def to_kwargs(self) -> dict[str, Any]:
         """The fields as JSON-ready kwargs (tuples as lists), without ``task``."""
-        d = asdict(self)
+        # asdict would turn LabeledObject instances into dicts: objects are copied as given.
+        d = asdict(replace(self, objects=()))
         d.pop("task")
+        d["objects"] = self.objects
         return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
 
     @classmethod

@@ -17,6 +17,7 @@ vertices (three per face), so label them per face.
 
     {"format": "affsim-labels-v1",        # optional; if given, exactly this
      "level": "face",                     # "face" (default) or "vertex"
+     "mass": 0.8,                         # optional physics, see below
      "count": 1024,                       # optional: faces (or vertices) of the
                                           #   labelled mesh, checked on load
      "parts": [
@@ -25,6 +26,11 @@ vertices (three per face), so label them per face.
         {"name": "body", "affordances": ["contain", "wrap_grasp"], "faces": [...]}]}
 
 At level ``"vertex"`` each part lists ``"vertices"`` instead of ``"faces"``.
+
+Physics (optional, both formats of JSON): ``material``, ``mass`` (kg),
+``density`` (kg/m^3), ``friction``, ``hollow`` (true/false) and
+``wall_thickness`` (m), at the top level (``mass`` there is the object's
+total) or in a part's entry (that part's); see :mod:`affsim.importers.physical`.
 A face or vertex may be in at most one part.
 
 **JSON, per-affordance labels** (one part per distinct set of affordances)::
@@ -67,9 +73,10 @@ Pipeline
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
-from affsim.importers.build import build_object, check_args
+from affsim.importers.build import ImportPhysics, build_object, check_args
 from affsim.importers.coacd_cache import DEFAULT_COACD, CoacdConfig
 from affsim.importers.repair import load_mesh_arrays
 from affsim.importers.sidecar import read_sidecar
@@ -88,13 +95,22 @@ def load_labeled_mesh(
     cache_dir: str | Path | None = None,
     collision: str = "coacd",
     material: str | None = None,
+    mass: float | None = None,
+    part_masses: Mapping[str, float] | None = None,
+    density: float | None = None,
+    friction: float | None = None,
+    hollow: bool | None = None,
+    wall_thickness: float | None = None,
 ) -> LabeledObject:
     """Load a mesh and its label sidecar as a LabeledObject.
 
     Args:
         mesh_path: any mesh file trimesh reads.
         labels_path: the sidecar, ``.json`` or ``.npz`` (formats above).
-        category: one of the 23 categories (any case).
+        category: one of the 23 categories (any case), or any other plain
+            name ("Kettle"): its affordances are what its labels name, its
+            instructions the templates, and its defaults those of
+            :mod:`affsim.importers.defaults` (a thin shell, 0.3 m typical size).
         units: "m", "cm", "mm", "auto" (guess; see
             :mod:`affsim.importers.placement`) or "fit" (scale to the
             category's typical size).
@@ -106,7 +122,16 @@ def load_labeled_mesh(
         collision: "coacd", or "hull" for one hull per connected component
             (quick, for previews and tests; concave parts are filled in).
         material: material of parts the sidecar gives none; default per
-            category (:data:`affsim.importers.placement.DEFAULT_MATERIAL`).
+            category (:func:`affsim.importers.defaults.default_material`).
+        mass: kg, the whole object (shared among parts without a mass).
+        part_masses: part name -> kg.
+        density: kg/m^3 for every part, in place of the material's.
+        friction: sliding friction of every part (default: the scene's 0.8).
+        hollow: thin-walled shells (True) or solid (False); default: solid
+            for the 23 categories, hollow for a new one.
+        wall_thickness: m, the shells' wall (default per material).
+        The sidecar may give all of these too, per part or for the object;
+        the precedence is in :mod:`affsim.importers.physical`.
 
     Returns:
         The object in metres, z up, centred in x, y, resting on z = 0; its
@@ -115,10 +140,19 @@ def load_labeled_mesh(
     Raises:
         ValueError: a sidecar that does not fit the mesh (both counts are
             named), an unknown affordance (the valid ones are listed), a bad
-            unit, up axis or category.
+            unit, up axis, category name or physical value (quoted), a mesh
+            with no faces or NaN vertices.
         FileNotFoundError: a missing file.
     """
     check_args(category, units, up, scale, collision)
+    physics = ImportPhysics(
+        mass=mass,
+        part_masses=dict(part_masses or {}),
+        density=density,
+        friction=friction,
+        hollow=hollow,
+        wall_thickness=wall_thickness,
+    )
     vertices, faces = load_mesh_arrays(mesh_path)
     labels = read_sidecar(labels_path, faces, len(vertices))
     return build_object(
@@ -134,4 +168,5 @@ def load_labeled_mesh(
         collision=collision,
         material=material,
         params={"source": str(mesh_path), "labels": str(labels_path)},
+        physics=physics,
     )

@@ -124,9 +124,21 @@ def check_units(units: str, up: str, scale: float) -> None:
         raise ValueError(f"scale must be a positive finite number, got {scale!r}")
 
 
+# m: the typical size assumed for a category outside the 23 (an imported "Kettle").
+NEW_CATEGORY_SIZE = 0.3
+
+
+def typical_size(category: str) -> float:
+    """Largest extent (m) of a typical object of ``category``; 0.3 m for a new category."""
+    if vocab.is_known_category(category):
+        return TYPICAL_SIZE[vocab.canonical_category(category)]
+    vocab.object_category(category)  # validates the name
+    return NEW_CATEGORY_SIZE
+
+
 def resolve_units(largest_extent: float, units: str, category: str) -> tuple[str, float]:
     """The unit name and metres-per-file-unit for a mesh (see the module rule)."""
-    size = TYPICAL_SIZE[vocab.canonical_category(category)]
+    size = typical_size(category)
     if units == "fit":
         return "fit", size / largest_extent
     if units != "auto":

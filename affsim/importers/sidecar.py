@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from affsim import vocab
+from affsim.importers.physical import PhysicalSpec, parse
 
 FORMAT = "affsim-labels-v1"
 LEVELS = ("face", "vertex")
@@ -32,12 +33,27 @@ class FaceLabels:
         names: part names, unique.
         affordances: canonical affordances of each part.
         materials: material of each part, or None for the caller's default.
+        physical: what the sidecar says of each part's physics (mass,
+            density, friction, hollow; :mod:`affsim.importers.physical`), or
+            () when it says nothing of any part.
+        object_physical: what it says at its top level (the whole object).
     """
 
     face_part: np.ndarray
     names: tuple[str, ...]
     affordances: tuple[frozenset[str], ...]
     materials: tuple[str | None, ...]
+    physical: tuple[PhysicalSpec, ...] = ()
+    object_physical: PhysicalSpec = field(default_factory=PhysicalSpec)
+
+    def part_physical(self, i: int) -> PhysicalSpec:
+        """What the sidecar says of part ``i`` (its material included)."""
+        spec = self.physical[i] if self.physical else PhysicalSpec()
+        return (
+            spec
+            if spec.material or not self.materials[i]
+            else replace(spec, material=self.materials[i])
+        )
 
 
 def _count_error(path: Path, level: str, got: int, num_faces: int, num_vertices: int) -> ValueError:
@@ -86,15 +102,21 @@ def parts_from_label_matrix(face_labels: np.ndarray) -> FaceLabels:
 
 
 def _with_unlabeled(
-    part: np.ndarray, names: list[str], affs: list[frozenset[str]], mats: list[str | None]
+    part: np.ndarray,
+    names: list[str],
+    affs: list[frozenset[str]],
+    mats: list[str | None],
+    phys: list[PhysicalSpec] | None = None,
 ) -> FaceLabels:
+    phys = list(phys or [])
     if (part < 0).any():
         name, k = UNLABELED, 1
         while name in names:
             name, k = f"{UNLABELED}_{k}", k + 1
         part = np.where(part < 0, len(names), part)
         names, affs, mats = [*names, name], [*affs, frozenset()], [*mats, None]
-    return FaceLabels(part.astype(np.int64), tuple(names), tuple(affs), tuple(mats))
+        phys = [*phys, PhysicalSpec()] if phys else phys
+    return FaceLabels(part.astype(np.int64), tuple(names), tuple(affs), tuple(mats), tuple(phys))
 
 
 def _affordances(spec: object, where: str) -> frozenset[str]:
@@ -118,7 +140,7 @@ def _level(value: object, path: Path) -> str:
 def _from_parts(doc: Mapping, path: Path, level: str, count: int) -> tuple:
     key = "faces" if level == "face" else "vertices"
     part = np.full(count, -1, dtype=np.int64)
-    names, affs, mats = [], [], []
+    names, affs, mats, phys = [], [], [], []
     if not isinstance(doc["parts"], list):
         raise ValueError(
             f'{path}: "parts" must be a list of {{"name", "affordances", "{key}"}} objects'
@@ -150,8 +172,9 @@ def _from_parts(doc: Mapping, path: Path, level: str, count: int) -> tuple:
         part[idx] = i
         names.append(name)
         affs.append(_affordances(spec.get("affordances", []), where))
-        mats.append(spec.get("material"))
-    return part, names, affs, mats
+        phys.append(parse(spec, where))
+        mats.append(phys[-1].material)
+    return part, names, affs, mats, phys
 
 
 def _from_labels(doc: Mapping, path: Path, count: int) -> np.ndarray:
@@ -187,11 +210,12 @@ def read_json(path: Path, faces: np.ndarray, num_vertices: int) -> FaceLabels:
     count = len(faces) if level == "face" else num_vertices
     if "count" in doc and doc["count"] != count:
         raise _count_error(path, level, doc["count"], len(faces), num_vertices)
+    top = parse(doc, str(path))
     if "parts" in doc:
-        part, names, affs, mats = _from_parts(doc, path, level, count)
+        part, names, affs, mats, phys = _from_parts(doc, path, level, count)
         if level == "vertex":
             part = vertex_to_face(part, faces, len(names))
-        return _with_unlabeled(part, names, affs, mats)
+        return replace(_with_unlabeled(part, names, affs, mats, phys), object_physical=top)
     if not isinstance(doc["labels"], Mapping) or not doc["labels"]:
         raise ValueError(f'{path}: "labels" must map affordance names to value lists')
     first = next(iter(doc["labels"].values()))
@@ -200,7 +224,7 @@ def read_json(path: Path, faces: np.ndarray, num_vertices: int) -> FaceLabels:
     matrix = _from_labels(doc, path, count)
     if level == "vertex":
         matrix = matrix[faces].mean(axis=1)  # mean of 0/1 corners >= 0.5: two of three
-    return parts_from_label_matrix(matrix >= SOFT_THRESHOLD)
+    return replace(parts_from_label_matrix(matrix >= SOFT_THRESHOLD), object_physical=top)
 
 
 def _strings(data: Mapping, key: str, path: Path) -> list[str]:

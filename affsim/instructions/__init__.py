@@ -93,6 +93,10 @@ def _module_name(category: str) -> str:
 
 def category_word(category: str) -> str:
     """Natural wording of a category in a sentence (StorageFurniture -> cabinet)."""
+    if not vocab.is_known_category(category):
+        # A new category ("Kettle", "CoffeeMaker", "paper_towel"): its name in plain words.
+        spaced = re.sub(r"(?<=[a-z0-9])(?=[A-Z])", " ", vocab.object_category(category))
+        return " ".join(spaced.replace("_", " ").replace("-", " ").split()).lower()
     cat = vocab.canonical_category(category)
     special = {
         "StorageFurniture": "cabinet",
@@ -174,12 +178,20 @@ def instructions(
 ) -> tuple[str, ...]:
     """All instructions for a (category, affordance) pair in one split and style.
 
+    A category outside the 23 (an imported "Kettle") has no hand-written
+    reasoning questions: its instructions are the templates, with the
+    canonical name and the synonyms of the split, and the category named in
+    plain words (:func:`category_word`); any of the 18 affordances may be asked.
+
     Raises:
-        ValueError: unknown category, affordance, split or style, or an
-            affordance the category does not have.
+        ValueError: unknown affordance, split or style, a bad category name,
+            an affordance one of the 23 categories does not have, or a split
+            and style with no text (a new category's reasoning questions).
     """
-    cat = vocab.canonical_category(category)
     aff = vocab.canonical_affordance(affordance, allow_synonyms=False)
+    if not vocab.is_known_category(category):
+        return _new_category_instructions(vocab.object_category(category), aff, split, style)
+    cat = vocab.canonical_category(category)
     if aff not in vocab.category_affordances(cat):
         raise ValueError(
             f"{cat} has no {aff!r} affordance; it has: {', '.join(vocab.category_affordances(cat))}"
@@ -197,6 +209,25 @@ def instructions(
         out += _templates(cat, aff, split)
     if not out:
         raise ValueError(f"no {style} instructions for {cat}/{aff} in split {split!r}")
+    return tuple(dict.fromkeys(out))
+
+
+def _new_category_instructions(cat: str, aff: str, split: str, style: str) -> tuple[str, ...]:
+    """Templates only: a new category has no reasoning bank (see :func:`instructions`)."""
+    if split not in INSTRUCTION_SPLITS:
+        raise ValueError(
+            f"unknown instruction split {split!r}; valid: {', '.join(INSTRUCTION_SPLITS)}"
+        )
+    if style not in STYLES:
+        raise ValueError(f"unknown instruction style {style!r}; valid: {', '.join(STYLES)}")
+    out = _templates(cat, aff, split) if style in ("template", "both") else []
+    if not out:
+        raise ValueError(
+            f"no {style} instructions for the new category {cat!r} ({aff}) in split {split!r}: "
+            "a category outside the 23 has template questions only (no hand-written reasoning "
+            "or paraphrase text); use style 'template' or 'both' with instruction_split "
+            "'train', 'closed' or 'open'"
+        )
     return tuple(dict.fromkeys(out))
 
 

@@ -16,6 +16,7 @@ import trimesh
 from scipy.spatial import cKDTree
 
 from affsim import vocab
+from affsim.objects.mass import Moments, PartPhysics, shell_moments, solid_moments
 from affsim.objects.materials import density
 from affsim.objects.surface import visible_surface
 
@@ -38,6 +39,8 @@ class Part:
         affordances: canonical affordance names this part carries (may be empty).
         pieces: convex collision pieces whose union approximates the part.
         material: key of :data:`affsim.objects.materials.DENSITY`.
+        physics: density, mass, hollow wall and friction the part sets itself
+            (imported objects); the default sets none.
     """
 
     name: str
@@ -45,6 +48,7 @@ class Part:
     affordances: frozenset[str]
     pieces: tuple[trimesh.Trimesh, ...]
     material: str
+    physics: PartPhysics = field(default_factory=PartPhysics)
 
     def __post_init__(self) -> None:
         if not self.name or not isinstance(self.name, str):
@@ -54,6 +58,10 @@ class Part:
         )
         object.__setattr__(self, "affordances", canon)
         density(self.material)  # validates the material name
+        if not isinstance(self.physics, PartPhysics):
+            raise TypeError(
+                f"part {self.name!r}: physics must be a PartPhysics, got {type(self.physics).__name__}"
+            )
         if len(self.pieces) == 0:
             raise ValueError(f"part {self.name!r} has no convex collision pieces")
         if len(self.mesh.faces) == 0:
@@ -104,7 +112,8 @@ class LabeledObject:
     """An object of one category made of labelled parts.
 
     Attributes:
-        category: canonical category name (see :data:`affsim.vocab.CATEGORIES`).
+        category: one of :data:`affsim.vocab.CATEGORIES` (canonical spelling) or,
+            for an imported object, a new name (:func:`affsim.vocab.object_category`).
         seed: the seed it was generated from (0 for imported meshes).
         parts: the parts, in a fixed order; part ids index this tuple.
         params: the shape parameters and structural variant it was built with.
@@ -116,7 +125,7 @@ class LabeledObject:
     params: Mapping[str, ParamValue] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "category", vocab.canonical_category(self.category))
+        object.__setattr__(self, "category", vocab.object_category(self.category))
         if not self.parts:
             raise ValueError("a LabeledObject needs at least one part")
         names = [p.name for p in self.parts]
@@ -179,12 +188,20 @@ class LabeledObject:
 
         Pieces of one part may overlap slightly at joints; the overlap is
         counted twice, which overestimates mass by well under 5% for the
-        procedural families.
+        procedural families.  A part that sets its own physics (density, a
+        hollow wall, a mass: :class:`affsim.objects.mass.PartPhysics`)
+        weighs as it says.
         """
         total = 0.0
         first = np.zeros(3)
         second = np.zeros((3, 3))
         for part in self.parts:
+            if not part.physics.is_default:
+                m, f, s = part_moments(part)
+                total += m
+                first += f
+                second += np.trace(s) * np.eye(3) - s
+                continue
             rho = density(part.material)
             for q in part.pieces:
                 mp = q.mass_properties
@@ -272,6 +289,24 @@ class LabeledObject:
             part_ids=part_ids.astype(np.int32),
             soft_labels=soft_labels,
         )
+
+
+def part_moments(part: Part) -> Moments:
+    """Mass, first and second moment of a part, as its :class:`PartPhysics` says."""
+    phys = part.physics
+    rho = phys.density if phys.density is not None else density(part.material)
+    if phys.wall_thickness is not None:
+        m, first, second = shell_moments(part.mesh, rho, phys.wall_thickness)
+    else:
+        m, first, second = solid_moments(part.pieces, rho)
+    if phys.mass is not None:
+        if not m > 0:
+            raise ValueError(
+                f"part {part.name!r} has no volume or area to give a mass of {phys.mass} kg"
+            )
+        k = phys.mass / m
+        m, first, second = phys.mass, first * k, second * k
+    return m, first, second
 
 
 def soft_label_falloff(xyz: np.ndarray, labels: np.ndarray, sigma: float) -> np.ndarray:

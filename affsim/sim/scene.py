@@ -56,11 +56,14 @@ class MeshInput:
         name: mesh and geom name.
         vertices: (v, 3) float64, object frame, metres.
         faces: (f, 3) int64 vertex indices.
+        friction: sliding friction of a collision piece whose part sets its
+            own (:class:`affsim.objects.mass.PartPhysics`); None: the scene's.
     """
 
     name: str
     vertices: np.ndarray
     faces: np.ndarray
+    friction: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,13 +91,13 @@ class ObjectInputs:
     visuals: tuple[MeshInput, ...]
 
 
-def _mesh_input(name: str, mesh: trimesh.Trimesh) -> MeshInput:
+def _mesh_input(name: str, mesh: trimesh.Trimesh, friction: float | None = None) -> MeshInput:
     vertices = np.array(mesh.vertices, dtype=np.float64)
     faces = np.array(mesh.faces, dtype=np.int64)
     # Read-only copies: the key and the build see the same values even if the
     # caller edits the object's meshes in place afterwards.
     vertices.flags.writeable = faces.flags.writeable = False
-    return MeshInput(name, vertices, faces)
+    return MeshInput(name, vertices, faces, friction)
 
 
 def object_inputs(obj: LabeledObject) -> ObjectInputs:
@@ -109,7 +112,7 @@ def object_inputs(obj: LabeledObject) -> ObjectInputs:
         com=com,
         inertia=inertia,
         pieces=tuple(
-            _mesh_input(f"{OBJECT}/{part.name}/{k}", piece)
+            _mesh_input(f"{OBJECT}/{part.name}/{k}", piece, part.physics.friction)
             for part in obj.parts
             for k, piece in enumerate(part.pieces)
         ),
@@ -149,7 +152,9 @@ def _add_object(spec: mujoco.MjSpec, obj: ObjectInputs, cfg: SceneConfig) -> Non
             type=mujoco.mjtGeom.mjGEOM_MESH,
             meshname=piece.name,
             group=3,
-            friction=list(phys.object_friction),
+            friction=list(phys.object_friction)
+            if piece.friction is None
+            else [piece.friction, *phys.object_friction[1:]],
             condim=phys.condim,
             solref=list(phys.contact_solref),
             solimp=list(phys.contact_solimp),

@@ -178,8 +178,9 @@ def test_bad_arguments_say_what_is_allowed(tmp_path, two_part, parts_doc) -> Non
         load_labeled_mesh(mesh_path, labels, category="Mug", units="inch")
     with pytest.raises(ValueError, match="up must be 'z' or 'y'"):
         load_labeled_mesh(mesh_path, labels, category="Mug", up="x")
-    with pytest.raises(ValueError, match="valid category names"):
-        load_labeled_mesh(mesh_path, labels, category="Teapot")
+    # Any plain name is a category (issue 15); a name that is not one is refused.
+    with pytest.raises(ValueError, match="or a new name of"):
+        load_labeled_mesh(mesh_path, labels, category="Tea/pot!")
     with pytest.raises(ValueError, match="collision must be"):
         load_labeled_mesh(mesh_path, labels, category="Mug", collision="boxes")
     with pytest.raises(FileNotFoundError):
