@@ -12,7 +12,8 @@ screen for the life of the process).  What works is the parent not
 holding a live EGL display when it forks: ``eglTerminate`` joins the threads,
 and each process initialises EGL afresh on its next render.
 
-So every affsim renderer lives in a :class:`RendererSlot`.  Just before any
+So every affsim renderer lives in a :class:`RendererSlot` (or is an
+:class:`affsim.sim.label_render.LabelRenderer`, which registers the same way).  Just before any
 ``os.fork`` (``multiprocessing``'s "fork" context, Gymnasium's default
 ``AsyncVectorEnv``, stable-baselines3's ``SubprocVecEnv(start_method="fork")``)
 a handler closes the process's slots and terminates MuJoCo's EGL display;
@@ -41,9 +42,10 @@ import weakref
 
 import mujoco
 
-_SLOTS: weakref.WeakSet[RendererSlot] = weakref.WeakSet()
-# Renderers whose GL context belongs to another process: referenced forever, never freed.
-_ORPHANS: list[mujoco.Renderer] = []
+# Objects with close(): RendererSlot and affsim.sim.label_render.LabelRenderer.
+_SLOTS: weakref.WeakSet = weakref.WeakSet()
+# GL state whose context belongs to another process: referenced forever, never freed.
+_ORPHANS: list[object] = []
 # Set in a forked child when the parent could not terminate its EGL display.
 _INHERITED_LIVE_DISPLAY = False
 
@@ -55,6 +57,22 @@ _UNSAFE_FORK = (
     "or 'forkserver' (AsyncVectorEnv(..., context='spawn'), "
     "SubprocVecEnv(..., start_method='forkserver'))."
 )
+
+
+def register_slot(slot: object) -> None:
+    """Have ``slot.close()`` called before every fork (a renderer of affsim's own)."""
+    _SLOTS.add(slot)
+
+
+def keep_forever(gl_state: object) -> None:
+    """Keep GL state inherited through a fork referenced, so that it is never freed."""
+    _ORPHANS.append(gl_state)
+
+
+def check_fork_safe() -> None:
+    """Raise the clear error instead of hanging when a child inherited a live display."""
+    if _INHERITED_LIVE_DISPLAY and _egl_display() is not None:
+        raise RuntimeError(_UNSAFE_FORK)
 
 
 class RendererSlot:

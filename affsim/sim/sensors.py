@@ -23,7 +23,7 @@ import numpy as np
 
 from affsim.checks import check_float, check_int
 from affsim.pointcloud import farthest_point_sample
-from affsim.sim.gl import RendererSlot
+from affsim.sim.label_render import LabelRenderer
 from affsim.sim.scene import MAX_CAMERAS, MAX_IMAGE_HEIGHT, MAX_IMAGE_WIDTH, Scene
 
 SAMPLERS = ("fps", "voxel", "random")
@@ -98,7 +98,7 @@ class PointCloudSensor:
 
     def __init__(self, cfg: CameraConfig = CameraConfig()) -> None:
         self.cfg = cfg
-        self._slot = RendererSlot()
+        self._renderer = LabelRenderer(cfg.height, cfg.width)
 
     def __getstate__(self) -> dict:
         return {"cfg": self.cfg}
@@ -107,10 +107,7 @@ class PointCloudSensor:
         self.__init__(state["cfg"])
 
     def close(self) -> None:
-        self._slot.close()
-
-    def _render_ctx(self, model: mujoco.MjModel) -> mujoco.Renderer:
-        return self._slot.get(model, self.cfg.height, self.cfg.width)
+        self._renderer.close()
 
     def viewpoints(self, scene: Scene, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """Camera positions (K, 3) on a sphere around the object, and its centre."""
@@ -153,19 +150,7 @@ class PointCloudSensor:
         m.cam_fovy[cid] = self.cfg.fovy
         mujoco.mj_kinematics(m, d)
         mujoco.mj_camlight(m, d)
-        r = self._render_ctx(m)
-        r.disable_segmentation_rendering()
-        r.enable_depth_rendering()
-        r.update_scene(d, camera=cid)
-        r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
-        r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
-        depth = r.render().copy()
-        r.disable_depth_rendering()
-        r.enable_segmentation_rendering()
-        r.update_scene(d, camera=cid)
-        seg = r.render()
-        r.disable_segmentation_rendering()
-        geom = np.where(seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM), seg[..., 0], -1)
+        depth, geom = self._renderer.render(m, d, cid)
         return depth, geom
 
     def _backproject(
