@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from affsim import vocab
-from affsim.importers.build import build_object, check_args
+from affsim.importers.build import ImportPhysics, build_object, check_args
 from affsim.importers.coacd_cache import DEFAULT_COACD, CoacdConfig
 from affsim.importers.partnet_table import PARTNET_AFFORDANCES, PartTable
 from affsim.importers.repair import load_mesh_arrays
@@ -83,8 +83,15 @@ def partnet_parts(
         category: the shape's category.
         table: name -> affordances; default ``PARTNET_AFFORDANCES[category]``.
     """
-    cat = vocab.canonical_category(category)
-    table = {_norm(k): v for k, v in (PARTNET_AFFORDANCES[cat] if table is None else table).items()}
+    if table is None:
+        if not vocab.is_known_category(category):
+            raise ValueError(
+                f"PartNet parts of the new category {vocab.object_category(category)!r} have no "
+                "built-in affordance table (only the 23 categories do): pass table= "
+                '(PartNet part name -> affordances, e.g. {"handle": ["grasp"]})'
+            )
+        table = PARTNET_AFFORDANCES[vocab.canonical_category(category)]
+    table = {_norm(k): v for k, v in table.items()}
     owner: dict[str, tuple[str, ...]] = {}
     _walk(tree, (), owner)
     keyed: dict[tuple[str, frozenset[str]], list[str]] = {}
@@ -126,16 +133,18 @@ def load_partnet_folder(
     cache_dir: str | Path | None = None,
     collision: str = "coacd",
     material: str | None = None,
+    physics: ImportPhysics | None = None,
 ) -> LabeledObject:
     """Load a PartNet shape folder as a LabeledObject.
 
     Args:
         folder: holds ``objs/*.obj`` and ``tree_file``.
-        category: the shape's category (one of the 23).
+        category: the shape's category (one of the 23, or a new name with ``table``).
         table: part name -> affordances, overriding PARTNET_AFFORDANCES.
         tree_file: the part tree file (``result_after_merging.json`` works too).
         units, scale, up, coacd, cache_dir, collision, material: as for
             :func:`affsim.importers.mesh.load_labeled_mesh`.
+        physics: mass, density, friction, hollowness (:class:`affsim.importers.build.ImportPhysics`).
 
     Returns:
         One part per group of :func:`partnet_parts`;
@@ -179,7 +188,7 @@ def load_partnet_folder(
     )
     if parts.unmapped:
         warnings.warn(
-            f"{folder}: PartNet parts with no affordance mapping for {vocab.canonical_category(category)}: "
+            f"{folder}: PartNet parts with no affordance mapping for {vocab.object_category(category)}: "
             f"{', '.join(parts.unmapped)}; pass table= to map them",
             stacklevel=2,
         )
@@ -196,4 +205,5 @@ def load_partnet_folder(
         collision=collision,
         material=material,
         params={"source": str(folder), "partnet_unmapped": ";".join(parts.unmapped)},
+        physics=physics,
     )

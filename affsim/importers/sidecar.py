@@ -127,7 +127,10 @@ def _affordances(spec: object, where: str) -> frozenset[str]:
     try:
         return frozenset(vocab.canonical_affordance(a.strip(), allow_synonyms=False) for a in spec)
     except ValueError as err:
-        raise ValueError(f"{where}: {err}") from None
+        raise ValueError(
+            f"{where}: {err}; write one of those in the label file (or a 3D AffordanceNet key "
+            "such as 'openable'; synonyms such as 'grab' are for questions, not labels)"
+        ) from None
 
 
 def _level(value: object, path: Path) -> str:
