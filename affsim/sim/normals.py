@@ -220,6 +220,14 @@ def _quadric_refine(p: np.ndarray, idx: np.ndarray, frames: np.ndarray) -> np.nd
     return n
 
 
+def _cross3(a, b) -> np.ndarray:
+    """``np.cross`` of two 3-vectors, the same arithmetic without its ~100 us of overhead."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]],
+        dtype=np.float64,
+    )
+
+
 def round_part_radius(
     rel: np.ndarray,
     normal: np.ndarray,
@@ -250,13 +258,21 @@ def round_part_radius(
         The radius in metres, ``inf`` when no slab is consistent.
     """
     depth = -rel @ normal
-    e1 = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
+    # Every slab below keeps only points with 0 < depth <= max_depth, |offset| <=
+    # max_depth and |across| <= slab, so none lies farther than sqrt(max_depth^2 +
+    # slab^2) from the line: drop the rest once (a superset, by the margin), not
+    # four times.  The same points reach the fit, in the same order.
+    lateral2 = np.einsum("ij,ij->i", rel, rel) - depth * depth
+    near = (depth > 0) & (depth <= max_depth)
+    near &= lateral2 <= (max_depth**2 + slab**2) * (1 + 1e-9) + 1e-12
+    rel, depth = rel[near], depth[near]
+    e1 = _cross3(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
     e1 /= np.linalg.norm(e1)
-    e2 = np.cross(normal, e1)
+    e2 = _cross3(normal, e1)
     best = np.inf
     for ang in np.deg2rad([0.0, 45.0, 90.0, 135.0]):
         u = np.cos(ang) * e1 + np.sin(ang) * e2
-        off, across = rel @ u, rel @ np.cross(normal, u)
+        off, across = rel @ u, rel @ _cross3(normal, u)
         sel = (np.abs(across) <= slab) & (depth > 0) & (depth <= max_depth)
         sel &= np.abs(off) <= max_depth
         order = np.argsort(depth[sel], kind="stable")
