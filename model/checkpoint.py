@@ -21,6 +21,7 @@ import json
 import os
 import pickle
 import shutil
+import struct
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -104,6 +105,25 @@ def load_model_state(model: nn.Module, state: dict[str, torch.Tensor], *, what: 
     model.load_state_dict(state, strict=True)
 
 
+def _canonical_metadata(data: bytes) -> bytes:
+    """``data`` with its safetensors header's metadata keys in sorted order.
+
+    safetensors holds the metadata in a Rust HashMap, so its key order (and the
+    file's bytes and sha256) changed from one save of the same tensors to the
+    next.  Sorting keeps the header's length, so no offset moves.
+    """
+    (n,) = struct.unpack("<Q", data[:8])
+    raw = data[8 : 8 + n]
+    header = json.loads(raw)
+    compact = lambda d: json.dumps(d, separators=(",", ":")).encode()  # noqa: E731
+    # Rewrite only a header that re-encodes byte for byte as safetensors wrote it.
+    if "__metadata__" not in header or compact(header) != raw.rstrip(b" "):
+        return data
+    header["__metadata__"] = dict(sorted(header["__metadata__"].items()))
+    new = compact(header)
+    return data[:8] + new + b" " * (n - len(new)) + data[8 + n :]
+
+
 def _write_weights(state: dict[str, torch.Tensor], path: Path, kind: str) -> str:
     """Write the weights; returns their sha256 (recorded in config.json).
 
@@ -112,7 +132,7 @@ def _write_weights(state: dict[str, torch.Tensor], path: Path, kind: str) -> str
     """
     # safetensors' save_file makes its file 0600 whatever the umask; an ordinary
     # open() gives the user's mode, so a released checkpoint is readable by others.
-    data = safetensors_bytes(state, metadata={"format": FORMAT, "kind": kind})
+    data = _canonical_metadata(safetensors_bytes(state, metadata={"format": FORMAT, "kind": kind}))
     path.write_bytes(data)
     return hashlib.sha256(data).hexdigest()
 
