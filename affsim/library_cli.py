@@ -18,16 +18,21 @@ from __future__ import annotations
 import argparse
 import importlib
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from affsim import vocab
-from affsim.importers.build import COLLISIONS, ImportPhysics
-from affsim.importers.physical import describe
-from affsim.importers.placement import UNITS, UP_AXES
-from affsim.library import default_object_id, library_entries, read_object, write_object
-from affsim.objects.labeled import LabeledObject
 
+if TYPE_CHECKING:  # the heavy modules load when a command runs, not for `affsim --help`
+    from affsim.importers.build import ImportPhysics
+    from affsim.objects.labeled import LabeledObject
+
+# The choices of affsim.importers.placement.UNITS, UP_AXES and affsim.importers.build.COLLISIONS
+# (copied so that the parser imports no mesh code; a test keeps them equal).
+UNITS = ("m", "cm", "mm", "auto", "fit")
+UP_AXES = ("z", "y")
+COLLISIONS = ("coacd", "hull")
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".glb", ".gltf", ".off")
 SIDECAR_SUFFIXES = (".labels.json", ".labels.npz", ".json", ".npz")
 PARTNET_TREES = ("result.json", "result_after_merging.json")
@@ -47,13 +52,17 @@ class ImportConfig:
     scale: float = 1.0  # extra factor after the unit
     up: str = "z"  # the mesh's up axis (a PartNet folder: "y" is usual)
     collision: str = "coacd"  # "coacd" (cached) or "hull"
-    physics: ImportPhysics = field(default_factory=ImportPhysics)  # mass, density, ...
+    physics: ImportPhysics | None = None  # mass, density, ... (None: none given)
     replace: bool = False  # overwrite an object of the same id
     check: bool = False  # run the oracle in Grasp-v0 on each object written
     check_episodes: int = 10  # episodes per grasp-type affordance of the check
 
     def __post_init__(self) -> None:
+        from affsim.importers.build import ImportPhysics
+
         vocab.object_category(self.category)
+        if self.physics is None:
+            object.__setattr__(self, "physics", ImportPhysics())
         if self.check_episodes < 1:
             raise ValueError(f"--check-episodes must be positive, got {self.check_episodes}")
         if self.labels is None and self.mesh.is_file():
@@ -118,6 +127,7 @@ def build_objects(cfg: ImportConfig) -> list[tuple[str, LabeledObject]]:
     """(id, object) of everything ``cfg.mesh`` holds, built (nothing written)."""
     from affsim.importers.mesh import load_labeled_mesh
     from affsim.importers.partnet import load_partnet_folder
+    from affsim.library import default_object_id
 
     phys = cfg.physics
 
@@ -174,6 +184,9 @@ def _check(obj: LabeledObject, object_id: str, episodes: int) -> tuple[str, ...]
 
 def run_import(cfg: ImportConfig) -> list[Imported]:
     """Import ``cfg.mesh`` into the library ``cfg.out``; returns what was written."""
+    from affsim.importers.physical import describe
+    from affsim.library import read_object, write_object
+
     built = build_objects(cfg)
     ids = [oid for oid, _ in built]
     dup = sorted({i for i in ids if ids.count(i) > 1})
@@ -197,8 +210,25 @@ def format_import(done: Sequence[Imported]) -> str:
     return "\n".join(lines)
 
 
+def load_shown(name: str, seed: int, library: Path | None) -> LabeledObject:
+    """What ``affsim show`` draws: object ``name`` of ``library``, else procedural ``(name, seed)``."""
+    from affsim.library import library_entries, read_object
+
+    if library is None:
+        from affsim.objects import make_object
+
+        return make_object(name, seed)
+    folder = Path(library) / name
+    if not folder.is_dir():
+        ids = ", ".join(e.object_id for e in library_entries(library)) or "none"
+        raise FileNotFoundError(f"{library} has no object {name!r}; its objects: {ids}")
+    return read_object(folder)
+
+
 def describe_object(obj: LabeledObject) -> str:
     """A few lines on an object: category, parts, affordances and mass (``affsim show``)."""
+    from affsim.importers.physical import describe
+
     return (
         f"{obj.category}: parts {', '.join(obj.part_names)}; affordances "
         f"{', '.join(obj.affordances) or 'none'}; mass {describe(obj.parts)}"
@@ -207,6 +237,8 @@ def describe_object(obj: LabeledObject) -> str:
 
 def format_library(lib: str | Path) -> str:
     """``affsim objects --library LIB``: one line per object."""
+    from affsim.library import library_entries
+
     entries = library_entries(lib)
     if not entries:
         return f"{lib}: no objects"
@@ -284,6 +316,8 @@ def add_import_parser(sub) -> argparse.ArgumentParser:
 
 def config_from_args(args: argparse.Namespace) -> ImportConfig:
     """The ImportConfig of parsed ``import`` arguments."""
+    from affsim.importers.build import ImportPhysics
+
     physics = ImportPhysics(
         mass=args.mass,
         part_masses=dict(args.part_mass),

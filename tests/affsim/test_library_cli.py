@@ -190,3 +190,13 @@ def test_import_check_runs_the_oracle_on_the_object(tmp_path, kettle_files) -> N
     assert "check kettle grasp: oracle grasped it 3/3 in Grasp-v0" in printed
     # the 15 cm body is wider than the 8 cm gripper: the check says so
     assert "check kettle wrap_grasp: oracle grasped it 0/3" in printed
+
+
+def test_the_parser_choices_match_the_importers() -> None:
+    from affsim import library_cli
+    from affsim.importers.build import COLLISIONS
+    from affsim.importers.placement import UNITS, UP_AXES
+
+    assert library_cli.UNITS == UNITS
+    assert library_cli.UP_AXES == UP_AXES
+    assert library_cli.COLLISIONS == COLLISIONS
