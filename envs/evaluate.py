@@ -398,8 +398,8 @@ def check_output(cfg: EvalConfig) -> None:
     there = [p for p in (cfg.out_path, cfg.records_path) if p.exists()]
     if there:
         raise FileExistsError(
-            f"{there[0]} exists (an earlier run's results): give --overwrite to replace it, "
-            "--resume to continue a stopped run, or another --out"
+            f"{there[0]} exists (an earlier run's results): give --overwrite (overwrite=True) "
+            "to replace it, --resume (resume=True) to continue a stopped run, or another --out"
         )
 
 

@@ -26,4 +26,6 @@ class HeightPredictor:
 if __name__ == "__main__":
     from affsim.envs.evaluate import evaluate_policy, format_summary
 
-    print(format_summary(evaluate_policy("affsim/Touch-v0", HeightPredictor(), episodes=2)))
+    # overwrite: a second run of this script replaces the first one's results
+    result = evaluate_policy("affsim/Touch-v0", HeightPredictor(), episodes=2, overwrite=True)
+    print(format_summary(result))

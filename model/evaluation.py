@@ -194,8 +194,8 @@ def check_output(cfg: EvalSegConfig) -> None:
     """
     if not cfg.overwrite and cfg.out_path.exists():
         raise FileExistsError(
-            f"{cfg.out_path} exists (an earlier evaluation's results): give --overwrite to "
-            "replace it, or another --out (eval-seg has no --resume: it reruns in full)"
+            f"{cfg.out_path} exists (an earlier evaluation's results): give --overwrite "
+            "(overwrite=True) to replace it, or another --out (eval-seg reruns in full)"
         )
 
 
