@@ -34,7 +34,9 @@ class GraspEnv(AffordanceEnv):
 
     Episodes are drawn as in ``affsim/Touch-v0`` (uniform category, then
     affordance, object ``k`` of the split, question, pose, viewpoints), over the
-    grasp pairs of :data:`affsim.envs.config.GRASP_PAIRS`.
+    grasp pairs of :data:`affsim.envs.config.GRASP_PAIRS`; with ``objects=``
+    over each object's grasp, wrap_grasp and lift regions
+    (:mod:`affsim.envs.objects`).
 
     ## Observation
 
@@ -82,6 +84,11 @@ class GraspEnv(AffordanceEnv):
     ## Version History
 
     * v0: initial release.
+    * v0, within the release: ``objects=`` (a library from ``affsim import``, a
+      list of library or object folders, or LabeledObject instances; splits by
+      object id, ``split="all"``) draws your own objects instead of the
+      procedural ones; without it every seed gives the same episode as before
+      (``info`` gains ``object_id``).
     """
 
     task = "grasp"

@@ -245,6 +245,11 @@ class GraspControlEnv(AffordanceEnv):
     ## Version History
 
     * v0: initial release.
+    * v0, within the release: ``objects=`` (a library from ``affsim import``, a
+      list of library or object folders, or LabeledObject instances; splits by
+      object id, ``split="all"``) draws your own objects instead of the
+      procedural ones; without it every seed gives the same episode as before
+      (``info`` gains ``object_id``).
     """
 
     metadata: ClassVar[dict[str, Any]] = {

@@ -21,7 +21,8 @@ class TouchEnv(AffordanceEnv):
 
     ## Description
 
-    Each episode places one procedural object (a mug, a knife, a door ...) at a
+    Each episode places one procedural object (a mug, a knife, a door ...), or
+    one of ``objects=`` (a library of your own meshes, ``affsim import``), at a
     random pose on a table, asks a question about it ("Where would you press to
     switch this on?") and shows the object as a partial, fused point cloud from
     ``n_cameras`` depth cameras.  The agent answers with one straight probe
@@ -34,7 +35,8 @@ class TouchEnv(AffordanceEnv):
     ``k`` of the split (seed ``SPLIT_OFFSETS[split] + k``, see
     :mod:`affsim.envs.config`), a question from the instruction split and style, the
     object's position in ``[-placement_range, placement_range]^2`` and yaw, and
-    the camera viewpoints.
+    the camera viewpoints.  With ``objects=``: a category, then object ``k``
+    of its objects in the split, then one of that object's affordances.
 
     ## Observation
 
@@ -85,7 +87,8 @@ class TouchEnv(AffordanceEnv):
 
     ``gym.make("affsim/Touch-v0", render_mode=None, **kwargs)``; every kwarg is
     JSON-serialisable and documented in :class:`affsim.envs.config.EnvConfig`:
-    ``categories``, ``affordances``, ``split`` (train/val/test objects),
+    ``objects`` (your own objects, :mod:`affsim.envs.objects`; instances are
+    Python-only, not JSON), ``categories``, ``affordances``, ``split`` (train/val/test objects),
     ``objects_per_split``, ``instruction_split`` (train, closed, paraphrase,
     open), ``style`` (template, reasoning, both), ``n_points``, ``n_cameras``,
     ``camera_width``/``camera_height``, ``elevation``, ``depth_noise``,
@@ -103,6 +106,11 @@ class TouchEnv(AffordanceEnv):
       probe passed through the table, so strokes from under it could reach an
       object's underside and ``hit_table`` was never true; strokes starting in
       a shut cavity counted.
+    * v0, within the release: ``objects=`` (a library from ``affsim import``, a
+      list of library or object folders, or LabeledObject instances; splits by
+      object id, ``split="all"``) draws your own objects instead of the
+      procedural ones; without it every seed gives the same episode as before
+      (``info`` gains ``object_id``).
     """
 
     task = "touch"
