@@ -29,7 +29,8 @@ def test_the_example_imports_draws_and_grasps_the_kettle(tmp_path, monkeypatch, 
 
 @pytest.mark.slow
 def test_the_example_with_the_trained_model(tmp_path, monkeypatch) -> None:
-    # ~30 s: loads the default 3D-ADLLM (measured on 10 episodes: 30%, the oracle 100%).
+    # ~10 s: loads the default 3D-ADLLM (on 10 episodes it grasped the handle in 3, the
+    # oracle in 10).
     monkeypatch.setenv("AFFSIM_CACHE_DIR", str(tmp_path / "coacd"))
     model = "affsim.benchmarks.tasks:adllm"
     rates = _example().main(tmp_path, episodes=2, model=model)

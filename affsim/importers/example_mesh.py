@@ -50,7 +50,8 @@ def kettle_pieces() -> dict[str, list[trimesh.Trimesh]]:
     # Stubs from inside the wall to the bar, at the bar's two ends.
     x0, x1 = BODY_RADIUS - 0.002, x_bar - bx / 2 + 0.002
     stubs = [
-        _box([x1 - x0, by, 0.016], [(x0 + x1) / 2, 0.0, z_mid + s * (bz / 2 - 0.008)])
+        # Thinner than the bar: their buried ends (hidden from sampling) stay small.
+        _box([x1 - x0, 0.014, 0.012], [(x0 + x1) / 2, 0.0, z_mid + s * (bz / 2 - 0.006)])
         for s in (-1.0, 1.0)
     ]
     return {"body": [body], "spout": [spout], "handle": [bar, *stubs]}

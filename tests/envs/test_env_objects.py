@@ -124,9 +124,9 @@ def test_procedural_episodes_report_their_object_id() -> None:
     assert info["object_id"] == f"Mug/{info['object_seed']}"
 
 
-@pytest.mark.slow
 def test_oracle_grasps_the_kettle_by_its_handle(kettle_lib) -> None:
-    # Bar (issue 15): >= 9/10 in Grasp-v0 with pinned seeds 0..9 (measured 10/10); ~16 s.
+    # Bar (issue 15): >= 9/10 in Grasp-v0 with pinned seeds 0..9 (measured 10/10, and
+    # 20/20 over seeds 0..19); about 8 s.
     env = gym.make("affsim/Grasp-v0", objects=str(kettle_lib), split="all", affordances=["grasp"])
     wins, parts = 0, set()
     for seed in range(10):
@@ -139,7 +139,6 @@ def test_oracle_grasps_the_kettle_by_its_handle(kettle_lib) -> None:
     assert parts == {"handle"}
 
 
-@pytest.mark.slow
 def test_eval_policy_runs_on_a_library_through_the_cli(tmp_path, kettle_lib) -> None:
     from affsim.cli import main
 
