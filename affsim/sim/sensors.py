@@ -231,13 +231,16 @@ def _voxel_thin(points: np.ndarray, target: int, rng: np.random.Generator) -> np
     lo, hi = points.min(axis=0), points.max(axis=0)
     extent = float(np.prod(np.maximum(hi - lo, 1e-4)))
     size = (extent / target) ** (1 / 3)
-    for _ in range(6):
+    for attempt in range(6):
         cells = np.floor((points - lo) / size).astype(np.int64)
         dims = cells.max(axis=0) + 1
         keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]  # one int per voxel
-        order = rng.permutation(len(points))
-        _, first = np.unique(keys[order], return_index=True)
-        if len(first) >= target or size < 1e-4:
+        order = rng.permutation(len(points))  # drawn every round: the same rng stream as ever
+        # Counting voxels needs no stable sort; only the grid that is kept needs
+        # each voxel's first point in the shuffled order.
+        last = attempt == 5 or size < 1e-4
+        if last or len(np.unique(keys)) >= target:
+            _, first = np.unique(keys[order], return_index=True)
             return np.sort(order[first])
         size *= 0.7  # a surface fills few voxels of its bounding box: refine
-    return np.sort(order[first])
+    raise AssertionError("unreachable: the sixth round returns")
