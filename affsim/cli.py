@@ -14,6 +14,7 @@ from importlib.metadata import entry_points
 from pathlib import Path
 
 from affsim import vocab
+from affsim.library_cli import add_import_parser, add_objects_library_args
 
 
 @dataclass(frozen=True)
@@ -22,18 +23,20 @@ class ObjectsConfig:
 
     categories: tuple[str, ...]  # categories to list (all by default)
     markdown: bool  # print the README's Markdown table instead of text
+    library: Path | None = None  # list this object library's objects instead
 
 
 @dataclass(frozen=True)
 class ShowConfig:
     """``affsim show``."""
 
-    category: str  # category to draw
+    category: str  # category to draw (with library: the object's id)
     seed: int  # object seed
     affordance: str | None  # highlight this region; None colours by part
     out: Path  # PNG path
     points: int  # points to sample
     soft: bool  # colour by soft labels
+    library: Path | None = None  # draw object `category` of this library (affsim import)
 
     def __post_init__(self) -> None:
         if self.points <= 0:
@@ -45,15 +48,19 @@ class ShowConfig:
 def run_objects(cfg: ObjectsConfig) -> str:
     from affsim import catalog
 
+    if getattr(cfg, "library", None) is not None:
+        from affsim.library_cli import format_library
+
+        return format_library(cfg.library)
     cats = tuple(vocab.canonical_category(c) for c in cfg.categories) or vocab.CATEGORIES
     return catalog.format_markdown(cats) if cfg.markdown else catalog.format_text(cats)
 
 
 def run_show(cfg: ShowConfig) -> Path:
-    from affsim.objects import make_object
+    from affsim.library_cli import load_shown
     from affsim.viz import draw_object
 
-    obj = make_object(cfg.category, cfg.seed)
+    obj = load_shown(cfg.category, cfg.seed, cfg.library)
     return draw_object(obj, cfg.out, affordance=cfg.affordance, n_points=cfg.points, soft=cfg.soft)
 
 
@@ -96,9 +103,13 @@ def _parser() -> argparse.ArgumentParser:
     o = sub.add_parser("objects", help="list categories, parts and affordances")
     o.add_argument("categories", nargs="*", help="categories to list (default: all 23)")
     o.add_argument("--markdown", action="store_true", help="print a Markdown table")
+    add_objects_library_args(o)
 
     s = sub.add_parser("show", help="draw an object's point cloud coloured by region")
-    s.add_argument("category", help=f"one of: {', '.join(vocab.CATEGORIES)}")
+    s.add_argument(
+        "category", help=f"one of: {', '.join(vocab.CATEGORIES)} (with --library: an object id)"
+    )
+    s.add_argument("--library", type=Path, default=None, help="draw an object of this library")
     s.add_argument("--seed", type=int, default=0, help="object seed")
     s.add_argument(
         "--affordance", default=None, help="highlight this region (default: colour by part)"
@@ -110,6 +121,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--soft", action="store_true", help="colour by soft labels")
 
     _add_dataset_parser(sub)
+    add_import_parser(sub)
 
     g = sub.add_parser(
         "gallery",
@@ -273,11 +285,17 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "objects":
-        print(run_objects(ObjectsConfig(tuple(args.categories), args.markdown)))
+        print(run_objects(ObjectsConfig(tuple(args.categories), args.markdown, args.library)))
     elif args.command == "show":
-        out = args.out or Path(f"{vocab.canonical_category(args.category)}_{args.seed}.png")
-        cfg = ShowConfig(args.category, args.seed, args.affordance, out, args.points, args.soft)
+        from affsim.library_cli import describe_object, load_shown
+
+        name = args.category if args.library else vocab.canonical_category(args.category)
+        out = args.out or Path(f"{name}_{args.seed}.png")
+        cfg = ShowConfig(
+            args.category, args.seed, args.affordance, out, args.points, args.soft, args.library
+        )
         print(f"wrote {run_show(cfg)}")
+        print(describe_object(load_shown(cfg.category, cfg.seed, cfg.library)))
     elif args.command == "dataset":
         print(run_dataset(args))
     elif args.command in ("gallery", "demo"):
