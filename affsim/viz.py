@@ -113,7 +113,10 @@ def draw_object(
         ax.view_init(elev=elev, azim=azim)
         _set_equal(ax, sample.xyz)
     size = " x ".join(f"{e * 100:.1f}" for e in obj.extents)
-    title = f"{obj.category} seed {obj.seed} ({obj.params.get('variant', '')}), {size} cm"
+    variant = obj.params.get("variant")
+    # an imported object has no seed or variant worth naming
+    name = f"{obj.category} seed {obj.seed}" + (f" ({variant})" if variant else "")
+    title = f"{name}, {size} cm"
     if affordance is not None:
         title += f", region: {vocab.canonical_affordance(affordance)}"
     fig.suptitle(title, fontsize=10)
