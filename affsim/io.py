@@ -12,18 +12,22 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import secrets
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 _TRIES = 100  # fresh names to try before giving up (a collision is ~2**-64 each)
+_TOKEN_HEX = 16  # characters of secrets.token_hex(8) in a temporary's name
+# The name atomic_path gives a temporary file: ".{name}.{token}.tmp".
+_STALE = re.compile(rf"^\..+\.[0-9a-f]{{{_TOKEN_HEX}}}\.tmp$")
 _FLAGS = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
 
 
 def _fresh(parent: Path, prefix: str, suffix: str, make) -> Path:
     for _ in range(_TRIES):
-        candidate = parent / f"{prefix}{secrets.token_hex(8)}{suffix}"
+        candidate = parent / f"{prefix}{secrets.token_hex(_TOKEN_HEX // 2)}{suffix}"
         try:
             make(candidate)
         except FileExistsError:
@@ -75,3 +79,27 @@ def write_text(path: str | Path, text: str) -> Path:
 def write_json(path: str | Path, data: object) -> Path:
     """Write ``data`` as indented JSON to ``path`` atomically."""
     return write_text(path, json.dumps(data, indent=2, sort_keys=False) + "\n")
+
+
+def remove_stale_temporaries(folder: str | Path) -> list[Path]:
+    """Delete the temporary files of atomic writes cut off by a kill, under ``folder``.
+
+    :func:`atomic_path` removes its temporary on an exception, but a SIGKILL
+    (or a power cut) between creating it and the rename leaves it behind.  A
+    resumed build or training run calls this first, so its folder ends up
+    holding exactly what an uninterrupted run writes.  Only names of the form
+    ``.{name}.{16 hex digits}.tmp`` are removed; run it only where no other
+    process is writing.
+
+    Returns:
+        The removed paths.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        return []
+    removed = []
+    for p in sorted(folder.rglob(".*.tmp")):
+        if p.is_file() and _STALE.match(p.name):
+            p.unlink()
+            removed.append(p)
+    return removed

@@ -48,7 +48,7 @@ from affsim.model.train_config import TrainConfig
 from tqdm import tqdm
 
 from affsim.dataset.reader import IrasDataset, IrasItem, RopsDataset
-from affsim.io import write_text
+from affsim.io import remove_stale_temporaries, write_text
 
 logger = logging.getLogger(__name__)
 
@@ -338,6 +338,9 @@ def _guard_run_folder(out: Path, ckpt: Path) -> None:
     checkpoint, is a run whose state was lost: starting at step 0 would
     overwrite its weights and log, so this asks the user to decide.
     """
+    # Atomic writes (the log, the plots) SIGKILLed before their rename leave temporaries.
+    for tmp in remove_stale_temporaries(out):
+        logger.info("removing %s, a write that did not finish", tmp)
     old = ckpt.with_name(f".{ckpt.name}.old")
     for tmp in out.glob(f".{ckpt.name}.*"):
         # save_checkpoint's temporary siblings; a kill mid-save leaves them.

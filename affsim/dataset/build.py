@@ -36,7 +36,7 @@ import affsim
 from affsim import vocab
 from affsim.dataset.shapes import make_record
 from affsim.dataset.shard import ShardError, file_sha256, read_shard, write_shard
-from affsim.io import write_json
+from affsim.io import remove_stale_temporaries, write_json
 from affsim.objects import make_object
 
 log = logging.getLogger(__name__)
@@ -310,6 +310,9 @@ def build(cfg: BuildConfig, *, progress: bool = True) -> BuildResult:
     start = time.perf_counter()
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
+    # A write SIGKILLed before its rename leaves its temporary; the file itself is redone.
+    for tmp in remove_stale_temporaries(out):
+        log.info("removed %s, a write that did not finish", tmp)
     _check_resume(cfg)
     specs = plan(cfg)
     recorded = _recorded_checksums(out, cfg.identity())
