@@ -63,6 +63,7 @@ class SoakConfig:
     grasp_kwargs: dict = field(default_factory=lambda: dict(GRASP_KWARGS))
     csv_path: str = str(FIGURES / "soak.csv")  # samples, written as they are taken
     write_results: bool = True  # write the RESULTS.md section and the figure
+    note: str = ""  # a sentence added to the RESULTS section (e.g. how the run was shared)
 
     def __post_init__(self) -> None:
         for name in ("touch_episodes", "grasp_episodes"):
@@ -301,7 +302,10 @@ def report(by_task: dict[str, list[Sample]], cfg: SoakConfig, command: str) -> d
             "Env kwargs (cheaper than the defaults so the counts fit the time; 12 objects "
             "against the 8 cached scenes, so about a third of the resets build a fresh "
             f"object and scene): Touch-v0 `{json.dumps(kw['touch'])}`, Grasp-v0 "
-            f"`{json.dumps(kw['grasp'])}`.\n\n" + "\n".join(rows) + f"\n\n![soak]({_rel(fig)})\n"
+            f"`{json.dumps(kw['grasp'])}`.\n\n"
+            + "\n".join(rows)
+            + (f"\n\n{cfg.note}" if cfg.note else "")
+            + f"\n\n![soak]({_rel(fig)})\n"
         )
         update_section(
             "soak", "Soak: RSS, fds and threads over consecutive episodes", command, body
@@ -339,6 +343,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--csv", default=d.csv_path, help="samples, written as they are taken")
     p.add_argument("--report-only", action="store_true", help="report the samples already in --csv")
     p.add_argument("--no-results", action="store_true", help="do not write RESULTS.md")
+    p.add_argument("--note", default="", help="a sentence added to the RESULTS section")
     a = p.parse_args(argv)
     cfg = SoakConfig(
         touch_episodes=a.touch_episodes,
@@ -348,6 +353,7 @@ def main(argv: list[str] | None = None) -> None:
         seed=a.seed,
         csv_path=a.csv,
         write_results=not a.no_results,
+        note=a.note,
     )
     command = (
         f"python -m affsim.benchmarks.soak --touch-episodes {cfg.touch_episodes} "
