@@ -72,15 +72,35 @@ class TasksConfig:
     prior_data: str = ""  # the category prior's training dataset; "" = default_prior_data
     categories: tuple[str, ...] = ()  # () = the categories the default 3D-ADLLM was trained on
     checkpoints: str = str(CHECKPOINTS)  # the folder holding the trained defaults
+    # an object library (affsim import) to play on instead of the procedural objects
+    objects: str = ""
+    split: str = "test"  # object split ("all" with objects: every object of the library)
 
     def __post_init__(self) -> None:
         if not isinstance(self.episodes, int) or self.episodes < 1:
             raise ValueError(f"episodes must be a positive integer, got {self.episodes!r}")
+        if self.split == "all" and not self.objects:
+            raise ValueError("split 'all' needs objects (a library); procedural splits are train/val/test")
+
+
+def library_categories(objects: str) -> tuple[str, ...]:
+    """The categories of a library's objects (affsim.library), first-seen order."""
+    from affsim.library import library_entries
+
+    return tuple(dict.fromkeys(e.category for e in library_entries(objects)))
 
 
 def env_categories(cfg: TasksConfig) -> dict[str, list[str]]:
-    """Each env's evaluated categories: the task's own among those asked for (or trained on)."""
+    """Each env's evaluated categories: the task's own among those asked for (or trained on).
+
+    On a library, every category of its objects (the env decides which of
+    their affordances each task may ask).
+    """
     from affsim.envs.config import GRASP_PAIRS, TOUCH_PAIRS
+
+    if cfg.objects:
+        cats = list(cfg.categories or library_categories(cfg.objects))
+        return dict.fromkeys(ENV_IDS, cats)
 
     wanted = set(cfg.categories or trained_categories(cfg.checkpoints))
     pairs = {"affsim/Touch-v0": TOUCH_PAIRS, "affsim/Grasp-v0": GRASP_PAIRS}
@@ -94,26 +114,32 @@ def resolve_prior_data(cfg: TasksConfig) -> Path:
     suite, the real shapes' (when they are here), so both suites' Category
     prior rows carry labels from the same dataset (and it is built once).
     """
+    categories = cfg.categories or (library_categories(cfg.objects) if cfg.objects else ())
     return shared.resolve_prior_data(
         cfg.prior_data,
-        cfg.categories,
+        categories,
         checkpoints=cfg.checkpoints,
         real_dir=shared.default_real_dir(),
     )
 
 
-def policies(cfg: TasksConfig, prior_data: Path) -> dict[str, tuple[str, str | None, dict]]:
-    """Row name -> (eval-policy policy, predictor ``module:factory``, factory kwargs)."""
+def policies(cfg: TasksConfig, prior_data: Path | None) -> dict[str, tuple[str, str | None, dict]]:
+    """Row name -> (eval-policy policy, predictor ``module:factory``, factory kwargs).
+
+    ``prior_data`` None drops the category prior (a library category it has no
+    training shapes of).
+    """
     rows: dict[str, tuple[str, str | None, dict]] = {
         "Random": ("random", None, {}),
         "Oracle": ("oracle", None, {}),
         "Whole object": ("predictor", REFERENCE_POLICIES["Whole object"], {}),
-        "Category prior": (
+    }
+    if prior_data is not None:
+        rows["Category prior"] = (
             "predictor",
             REFERENCE_POLICIES["Category prior"],
             {"data": str(prior_data)},
-        ),
-    }
+        )
     for name, folder in MODEL_POLICIES.items():
         if (Path(cfg.checkpoints) / folder / "config.json").exists():
             rows[name] = (
@@ -128,9 +154,15 @@ def run(cfg: TasksConfig) -> dict:
     from affsim.envs.evaluate import EvalConfig
     from affsim.envs.evaluate import run as evaluate
 
-    prior_data = resolve_prior_data(cfg)
-    rows = policies(cfg, prior_data)
+    from affsim import vocab
+
     categories = env_categories(cfg)
+    unknown = sorted({c for cs in categories.values() for c in cs if not vocab.is_known_category(c)})
+    # the prior carries labels from procedural training shapes: none of a new category
+    prior_data = None if unknown else resolve_prior_data(cfg)
+    if unknown:
+        print(f"tasks: no Category prior row: no training shapes of {', '.join(unknown)}")
+    rows = policies(cfg, prior_data)
     out = Path(cfg.out)
     result: dict[str, dict] = {}
     for env_id in ENV_IDS:
@@ -141,13 +173,14 @@ def run(cfg: TasksConfig) -> dict:
                     env=env_id,
                     policy=policy,
                     episodes=cfg.episodes,
-                    split="test",
+                    split=cfg.split,
                     seed=cfg.seed,
                     predictor=predictor,
                     predictor_kwargs=kwargs,
                     env_kwargs={
                         "instruction_split": cfg.instruction_split,
                         "categories": categories[env_id],
+                        **({"objects": cfg.objects} if cfg.objects else {}),
                         **dict(cfg.env_kwargs),
                     },
                     out=str(out / f"{env_id.split('/')[-1]}_{name}.json"),
@@ -165,14 +198,15 @@ def run(cfg: TasksConfig) -> dict:
     doc = {
         "episodes": cfg.episodes,
         "instruction_split": cfg.instruction_split,
-        "split": "test",
-        "prior_data": str(prior_data),
+        "split": cfg.split,
+        "objects": cfg.objects,
+        "prior_data": "" if prior_data is None else str(prior_data),
         "envs": result,
     }
     write_json(out / "tasks.json", doc)
     md = to_markdown(doc)
     write_text(out / "tasks.md", md)
-    if cfg.results:
+    if cfg.results and not cfg.objects:  # RESULTS records the procedural suite
         update_section(
             "tasks",
             "Task suite: success of segmentation-guided policies",
@@ -183,8 +217,13 @@ def run(cfg: TasksConfig) -> dict:
 
 
 def to_markdown(doc: dict) -> str:
+    where = (
+        f"Objects of the library `{doc['objects']}` ({doc['split']} split)"
+        if doc.get("objects")
+        else f"Held-out objects ({doc.get('split', 'test')} split)"
+    )
     lines = [
-        f"Held-out objects (test split), {doc['instruction_split']} questions, "
+        f"{where}, {doc['instruction_split']} questions, "
         f"{doc['episodes']} episodes per policy (the same episodes for every policy).",
         "",
     ]
@@ -199,9 +238,14 @@ def to_markdown(doc: dict) -> str:
             f"{' and '.join(informed)} "
             + ("is an informed reference" if len(informed) == 1 else "are informed references")
             + ": told each episode's true category and asked affordance, not its question, "
-            "and driven through the same planner.  Category prior: the asked affordance's "
-            "labels on the nearest training cloud of the same category"
-            + (f" (training shapes from `{doc['prior_data']}`)." if doc.get("prior_data") else "."),
+            "and driven through the same planner."
+            + (
+                "  Category prior: the asked affordance's labels on the nearest training cloud "
+                "of the same category"
+                + (f" (training shapes from `{doc['prior_data']}`)." if doc.get("prior_data") else ".")
+                if "Category prior" in informed
+                else ""
+            ),
             "",
         ]
     for env_id, rows in doc["envs"].items():
@@ -244,6 +288,14 @@ def main(argv=None) -> None:
     p.add_argument(
         "--categories", default="", help="comma list (default: the 3D-ADLLM's training categories)"
     )
+    p.add_argument(
+        "--objects",
+        default="",
+        help="play on this object library (affsim import ... --out LIB) instead of the procedural "
+        "objects; use --split all for every object, and --instruction-split closed or open for a "
+        "category outside the 23 (it has no paraphrases)",
+    )
+    p.add_argument("--split", default="test", help="object split: train, val, test (or all with --objects)")
     p.add_argument("--no-results", action="store_true", help="do not write benchmarks/RESULTS.md")
     a = p.parse_args(argv)
     doc = run(
@@ -255,6 +307,8 @@ def main(argv=None) -> None:
             results=not a.no_results,
             prior_data=a.prior_data,
             categories=tuple(c for c in a.categories.split(",") if c),
+            objects=a.objects,
+            split=a.split,
         )
     )
     print(to_markdown(doc))

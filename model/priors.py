@@ -133,8 +133,12 @@ class WholeObject:
         return np.ones(p.shape[:2], dtype=np.float32)
 
     def predict_item(self, points: np.ndarray, category: str, affordance: str) -> np.ndarray:
-        """(N, 3) -> (N,) ones (category and affordance are checked, then ignored)."""
-        vocab.canonical_category(category)
+        """(N, 3) -> (N,) ones (category and affordance are checked, then ignored).
+
+        Any plain category name is accepted: every point is the answer for an
+        imported object of a new category too.
+        """
+        vocab.object_category(category)
         vocab.canonical_affordance(affordance, allow_synonyms=False)
         return self.predict(points)
 

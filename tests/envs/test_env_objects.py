@@ -151,3 +151,28 @@ def test_eval_policy_runs_on_a_library_through_the_cli(tmp_path, kettle_lib) -> 
     assert rc == 0
     summary = json.loads(out.read_text())
     assert set(summary["per_category"]) == {"Kettle"}
+
+
+@pytest.mark.slow
+def test_task_suite_plays_on_a_library(tmp_path, kettle_lib) -> None:
+    from affsim.benchmarks import tasks
+
+    cfg = tasks.TasksConfig(
+        episodes=2,
+        instruction_split="closed",  # a new category has templates, not paraphrases
+        out=str(tmp_path / "tasks"),
+        env_kwargs=(("n_points", 1024), ("n_cameras", 1)),
+        results=False,
+        checkpoints=str(tmp_path / "no-checkpoints"),  # references only
+        objects=str(kettle_lib),
+        split="all",
+    )
+    doc = tasks.run(cfg)
+    assert doc["objects"] == str(kettle_lib) and doc["split"] == "all"
+    for env_id in tasks.ENV_IDS:
+        rows = doc["envs"][env_id]
+        # the prior has no training shapes of a Kettle: no row, rather than a wrong one
+        assert list(rows) == ["Random", "Oracle", "Whole object"]
+        assert all(set(r["per_category"]) == {"Kettle"} for r in rows.values())
+    md = tasks.to_markdown(doc)
+    assert f"Objects of the library `{kettle_lib}`" in md and "Category prior" not in md
