@@ -19,7 +19,9 @@ Unknown names raise ``ValueError`` listing the valid ones.
 
 from __future__ import annotations
 
+import difflib
 import re
+import warnings
 from collections.abc import Iterable
 from types import MappingProxyType
 
@@ -252,6 +254,16 @@ def object_category(name: str) -> str:
             f"category must be one of the 23 ({', '.join(CATEGORIES)}) or a new name of "
             f"1-{MAX_CATEGORY_NAME} letters, digits, spaces, '_' or '-' starting with a "
             f"letter (e.g. 'Kettle'), got {name!r}"
+        )
+    close = difflib.get_close_matches(text.lower(), [c.lower() for c in CATEGORIES], n=1, cutoff=0.8)
+    if close:
+        known = next(c for c in CATEGORIES if c.lower() == close[0])
+        # a typo of a known name would silently lose that category's affordance lists
+        warnings.warn(
+            f"category {text!r} is taken as a new category; did you mean {known!r}? "
+            f"(a new category gets no {known} affordance lists, questions or checks)",
+            UserWarning,
+            stacklevel=2,
         )
     return text
 

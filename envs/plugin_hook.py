@@ -60,7 +60,10 @@ def install_hook() -> None:
 
 def pth_line(path: str) -> str:
     """The ``.pth`` line that runs this file at start-up (no package import)."""
-    run = f"exec(compile(open({path!r}).read(), {path!r}, 'exec'), {{'__name__': 'affsim_envs_plugin'}})"
+    # read_text closes the file (a bare open().read() leaves it to the GC: a
+    # ResourceWarning at start-up under -W error or -X dev)
+    source = f"__import__('pathlib').Path({path!r}).read_text()"
+    run = f"exec(compile({source}, {path!r}, 'exec'), {{'__name__': 'affsim_envs_plugin'}})"
     return f"import sys; {run} if __import__('os').path.exists({path!r}) else None\n"
 
 

@@ -80,3 +80,14 @@ def test_category_lookup_is_case_insensitive() -> None:
     assert vocab.canonical_category("trashcan") == "TrashCan"
     assert vocab.category_affordances("mug") == ("contain", "pour", "wrap_grasp", "grasp")
     assert vocab.display_name("wrap_grasp") == "wrap grasp"
+
+
+def test_a_near_miss_of_a_known_category_warns() -> None:
+    with pytest.warns(UserWarning, match="did you mean 'Mug'"):
+        assert vocab.object_category("Mugs") == "Mugs"
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert vocab.object_category("Kettle") == "Kettle"  # far from every known name
+        assert vocab.object_category("mug") == "Mug"

@@ -18,7 +18,8 @@ VENV_SITE = site.getsitepackages()[0]
 # hand: it is a .pth of its own, and -S skips it.
 PRELUDE = (
     f"import sys, site, glob; sys.path.append({VENV_SITE!r}); "
-    f"[exec(open(p).read()) for p in glob.glob({VENV_SITE!r} + '/__editable__*.pth')]; "
+    "from pathlib import Path; "
+    f"[exec(Path(p).read_text()) for p in glob.glob({VENV_SITE!r} + '/__editable__*.pth')]; "
 )
 CHECK = (
     "assert 'gymnasium' not in sys.modules and 'affsim.envs' not in sys.modules; "
@@ -62,3 +63,22 @@ def test_setup_installed_the_hook_in_this_venv() -> None:
     pth = Path(VENV_SITE) / plugin_hook.PTH_NAME
     assert pth.exists(), "run scripts/setup.sh (or python -m affsim.envs.plugin_hook --install)"
     assert str(Path(plugin_hook.__file__).resolve()) in pth.read_text()
+
+
+def test_the_pth_line_leaves_no_file_open(tmp_path: Path) -> None:
+    site_dir = tmp_path / "site"
+    site_dir.mkdir()
+    plugin_hook.write_pth(str(site_dir))
+    code = PRELUDE + f"site.addsitedir({str(site_dir)!r}); import gc; gc.collect(); print('ok')"
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env["PYTHONPATH"] = str(Path(plugin_hook.__file__).resolve().parents[1])
+    out = subprocess.run(
+        [sys.executable, "-S", "-W", "error::ResourceWarning", "-c", code],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
+    assert "ResourceWarning" not in out.stderr, out.stderr
