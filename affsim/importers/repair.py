@@ -62,7 +62,13 @@ def load_mesh_arrays(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"mesh file {path} does not exist")
-    loaded = trimesh.load(path, process=False)
+    try:
+        loaded = trimesh.load(path, process=False)
+    except Exception as err:  # trimesh's readers raise anything, often without the path
+        raise ValueError(
+            f"{path} could not be read as a {path.suffix or 'mesh'} file "
+            f"({type(err).__name__}: {err}); export it again, or as .obj/.ply/.stl/.glb"
+        ) from err
     if isinstance(loaded, trimesh.Scene):
         geoms = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)]
         if not geoms:

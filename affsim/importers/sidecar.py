@@ -9,6 +9,7 @@ face index.
 from __future__ import annotations
 
 import json
+import zipfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -161,7 +162,7 @@ def _from_parts(doc: Mapping, path: Path, level: str, count: int) -> tuple:
             )
         if key not in spec:
             raise ValueError(f"{where}: level is {level!r}, so each part lists its {key!r}")
-        idx = np.asarray(spec[key], dtype=np.int64).reshape(-1)
+        idx = _indices(spec[key], f"{where}: {key!r}")
         if len(idx) and (idx.min() < 0 or idx.max() >= count):
             raise ValueError(
                 f"{where}: {key} indices run {idx.min()}..{idx.max()} but the mesh has {count} {key} as loaded; "
@@ -180,6 +181,18 @@ def _from_parts(doc: Mapping, path: Path, level: str, count: int) -> tuple:
     return part, names, affs, mats, phys
 
 
+def _indices(values: object, where: str) -> np.ndarray:
+    """Whole-number indices (n,) int64; a float, bool or string is refused, not truncated."""
+    try:
+        arr = np.asarray(values)
+    except ValueError:  # ragged nesting
+        arr = None
+    if arr is None or (arr.size and arr.dtype.kind not in "iu"):
+        shown = repr(values) if len(repr(values)) < 80 else repr(values)[:77] + "..."
+        raise ValueError(f"{where} must be a list of whole-number indices, got {shown}")
+    return arr.astype(np.int64).reshape(-1)
+
+
 def _from_labels(doc: Mapping, path: Path, count: int) -> np.ndarray:
     matrix = np.zeros((count, vocab.NUM_AFFORDANCES), dtype=np.float64)
     seen: dict[str, str] = {}
@@ -191,7 +204,12 @@ def _from_labels(doc: Mapping, path: Path, count: int) -> np.ndarray:
                 f"{path}: labels {seen[name]!r} and {key!r} both mean {name!r}; keep one"
             )
         seen[name] = key
-        arr = np.asarray(values, dtype=np.float64).reshape(-1)
+        try:
+            arr = np.asarray(values, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"{path}: labels[{key!r}] must be a list of numbers in [0, 1], got {values!r:.80}"
+            ) from None
         if len(arr) != count:
             raise ValueError(f"{path}: labels[{key!r}] has {len(arr)} values, expected {count}")
         if not np.all((arr >= 0) & (arr <= 1)):
@@ -202,7 +220,10 @@ def _from_labels(doc: Mapping, path: Path, count: int) -> np.ndarray:
 
 def read_json(path: Path, faces: np.ndarray, num_vertices: int) -> FaceLabels:
     """Parse a JSON sidecar against the loaded mesh's (f, 3) ``faces``."""
-    doc = json.loads(path.read_text(encoding="utf-8"))
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise ValueError(f"{path}: the sidecar is not valid UTF-8 JSON ({err})") from None
     if not isinstance(doc, Mapping):
         raise ValueError(f"{path}: the sidecar must be a JSON object")
     if doc.get("format", FORMAT) != FORMAT:
@@ -245,6 +266,13 @@ def read_npz(path: Path, faces: np.ndarray, num_vertices: int) -> FaceLabels:
     except ValueError as err:
         raise ValueError(
             f"{path}: {err}; store strings as unicode arrays (np.array(names, dtype=str)), not object arrays"
+        ) from None
+    except (zipfile.BadZipFile, EOFError, OSError) as err:
+        if isinstance(err, FileNotFoundError):
+            raise
+        raise ValueError(
+            f"{path} is not a readable .npz file ({type(err).__name__}: {err}); write it "
+            "with np.savez, or give a .json sidecar"
         ) from None
     missing = {"part_ids", "part_names", "part_affordances"} - set(arrays)
     if missing:
