@@ -86,6 +86,7 @@ class Case:
     match: str | None = None  # regex the error message must match to be clear
     argv: tuple[str, ...] = ()  # CLI cases: the affsim arguments ({work} is replaced)
     command: tuple[str, ...] = ()  # a whole command line, judged like a CLI case (tests)
+    ok_stdout: str | None = None  # CLI: exit 0 with stdout matching this is correct behaviour
     timeout_s: float | None = None  # None: the run's timeout
 
 
@@ -471,11 +472,21 @@ def _mesh_cases() -> None:
     def _(work):
         return must_raise(lambda: _load(good_mesh(work), _sidecar(work, parts_doc()), up="x"))
 
-    @case("meshes and sidecars", "unknown category", "Teapot")
+    @case("meshes and sidecars", "a new category name (Kettle) is accepted")
     def _(work):
-        return must_raise(
-            lambda: _load(good_mesh(work), _sidecar(work, parts_doc()), category="Teapot")
-        )
+        obj = _load(good_mesh(work), _sidecar(work, parts_doc()), category="Kettle")
+        ok = obj.category == "Kettle" and obj.part("handle").affordances == {"grasp"}
+        return ok, f"category {obj.category!r}, handle {sorted(obj.part('handle').affordances)}"
+
+    @case("meshes and sidecars", "a near-miss category name (Mugs) warns")
+    def _(work):
+        import warnings
+
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            obj = _load(good_mesh(work), _sidecar(work, parts_doc()), category="Mugs")
+        said = [str(w.message) for w in caught if "Mug" in str(w.message)]
+        return bool(said), f"category {obj.category!r}; warned: {said[:1]}"
 
     @case("meshes and sidecars", "sidecar not JSON", "object.labels.json")
     def _(work):
@@ -530,6 +541,12 @@ def _mesh_cases() -> None:
     def _(work):
         doc = parts_doc()
         doc["parts"][1]["faces"] = ["a", "b"]
+        return must_raise(lambda: _load(good_mesh(work), _sidecar(work, doc)))
+
+    @case("meshes and sidecars", "sidecar fractional face indices", "whole-number")
+    def _(work):
+        doc = parts_doc()
+        doc["parts"][1]["faces"] = [12.5, 13]
         return must_raise(lambda: _load(good_mesh(work), _sidecar(work, doc)))
 
     @case("meshes and sidecars", "npz sidecar object dtype", "dtype=str")
@@ -679,7 +696,7 @@ def _pickle_cases() -> None:
         (
             "NaN coordinates",
             lambda w: dump(w, [_nan_shape()]),
-            "finite",
+            "finite|NaN",
         ),
         (
             "points (N, 2)",
@@ -772,7 +789,7 @@ def _load_ckpt(path: Path):
 def _predictor(path: Path):
     from affsim.model.predictor import AffordancePredictor
 
-    return AffordancePredictor(path)
+    return AffordancePredictor.from_checkpoint(path)
 
 
 def _checkpoint_cases() -> None:
@@ -1193,12 +1210,109 @@ CLI_CASES: list[tuple[str, tuple[str, ...]]] = [
             "nan",
         ),
     ),
+    (
+        "import missing mesh",
+        (
+            "import",
+            "{work}/none.ply",
+            "--labels",
+            "{work}/l.json",
+            "--category",
+            "Mug",
+            "--out",
+            "{work}/lib",
+        ),
+    ),
+    (
+        "import garbage mesh",
+        (
+            "import",
+            "{work}/garbage.ply",
+            "--labels",
+            "{work}/good.labels.json",
+            "--category",
+            "Mug",
+            "--out",
+            "{work}/lib",
+            "--collision",
+            "hull",
+        ),
+    ),
+    (
+        "import sidecar not JSON",
+        (
+            "import",
+            "{work}/good.ply",
+            "--labels",
+            "{work}/bad.labels.json",
+            "--category",
+            "Mug",
+            "--out",
+            "{work}/lib",
+            "--collision",
+            "hull",
+        ),
+    ),
+    (
+        "import --scale -1",
+        (
+            "import",
+            "{work}/good.ply",
+            "--labels",
+            "{work}/good.labels.json",
+            "--category",
+            "Mug",
+            "--out",
+            "{work}/lib",
+            "--scale",
+            "-1",
+            "--collision",
+            "hull",
+        ),
+    ),
+    (
+        "import --mass nan",
+        (
+            "import",
+            "{work}/good.ply",
+            "--labels",
+            "{work}/good.labels.json",
+            "--category",
+            "Mug",
+            "--out",
+            "{work}/lib",
+            "--mass",
+            "nan",
+            "--collision",
+            "hull",
+        ),
+    ),
+    (
+        "import --out is a file",
+        (
+            "import",
+            "{work}/good.ply",
+            "--labels",
+            "{work}/good.labels.json",
+            "--category",
+            "Mug",
+            "--out",
+            "{work}/afile",
+            "--collision",
+            "hull",
+        ),
+    ),
     ("show unknown category", ("show", "Spaceship")),
     ("show --points abc", ("show", "Mug", "--points", "abc")),
     ("objects unknown category", ("objects", "Spaceship")),
 ]
+# Valid after all: what they do instead is checked on stdout.
+CLI_OK = {
+    # Nothing to resume: the run starts from episode 0 and writes every record.
+    "eval-policy --resume without a run": r"wrote .*none\.json",
+}
 for _label, _argv in CLI_CASES:
-    _add(Case(f"affsim {_label}", "CLI arguments", None, argv=_argv))
+    _add(Case(f"affsim {_label}", "CLI arguments", None, argv=_argv, ok_stdout=CLI_OK.get(_label)))
 
 
 def _prepare_cli_work(work: Path, fixtures: Path) -> None:
@@ -1206,6 +1320,11 @@ def _prepare_cli_work(work: Path, fixtures: Path) -> None:
     if (fixtures / "run").exists():
         shutil.copytree(fixtures / "run", work / "existing_run")
     (work / "evil.pkl").write_bytes(pickle.dumps([_Reduce(os.system, ("true",))]))
+    (work / "garbage.ply").write_bytes(os.urandom(4096))
+    v, f, _ = two_part()
+    _mesh_file(work, v, f, "good.ply")
+    _sidecar(work, parts_doc(), "good.labels.json")
+    _sidecar(work, "{not json", "bad.labels.json")
 
 
 # ---------------------------------------------------------------- running
@@ -1352,6 +1471,8 @@ def _classify_cli(c: Case, p: subprocess.CompletedProcess, dt: float) -> Result:
         return Result(c.name, c.group, "traceback", f"exit {p.returncode}: {last}", dt)
     if p.returncode == 0:
         out = (p.stdout.strip().splitlines() or [""])[-1][:200]
+        if c.ok_stdout is not None and re.search(c.ok_stdout, p.stdout):
+            return Result(c.name, c.group, "correct behaviour", f"exit 0: {out}", dt)
         return Result(c.name, c.group, "silent wrong result", f"exit 0: {out}", dt)
     if not last or "error" not in last.lower():
         return Result(c.name, c.group, "unclear error", f"exit {p.returncode}: {last!r}", dt)
