@@ -159,7 +159,7 @@ def test_checkpoint_of_another_kind_or_architecture(checkpoint: Path) -> None:
 def test_corrupt_checkpoints(checkpoint: Path) -> None:
     good = (checkpoint / "config.json").read_text()
     (checkpoint / "config.json").write_text(good[: len(good) // 2])
-    with pytest.raises(ValueError, match=r"not valid JSON.*corrupt"):
+    with pytest.raises(ValueError, match=r"config.json is not valid JSON.*damaged.*restore it or retrain"):
         AffordancePredictor.from_checkpoint(checkpoint)
     (checkpoint / "config.json").write_text(good)
     _edit(checkpoint, lambda c: c.pop("model_config"))
