@@ -18,8 +18,8 @@ Wall-clock records: ``metrics.jsonl`` of a training run stores ``wall_s``
 differs; the file is compared with ``wall_s`` removed from every row (every
 other field and every other byte, the checkpoint included, must match).
 The dataset build records no time.  Bar: 5 of 5 identical per command.
-The same section also reports :mod:`affsim.benchmarks.vector_fault` (a
-vector-env worker killed midway).
+``--vector`` adds :mod:`affsim.benchmarks.vector_fault` (a vector-env worker
+killed midway) to the section; it also writes its own.
 """
 
 from __future__ import annotations
@@ -440,9 +440,10 @@ def main(argv: list[str] | None = None) -> None:
         command = f"python -m affsim.benchmarks.faults --trials {cfg.trials} --seed {cfg.seed}"
         if a.vector:
             command += " --vector"
-        update_section(
-            "faults", "Faults: killed and resumed, and a killed vector-env worker", command, body
+        title = "Faults: killed and resumed" + (
+            ", and a killed vector-env worker" if a.vector else ""
         )
+        update_section("faults", title, command, body)
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -98,7 +99,7 @@ def run_vec_case(case: str, timeout_s: float = TIMEOUT_S) -> FaultOutcome:
         r = json.loads(lines[-1])
         return FaultOutcome(
             case,
-            "hang" if not r["error"] else "clear error, then close() hangs",
+            "hang" if not r["error"] else f"{_judge(r)}, then close() hangs",
             r["seconds"],
             f"{r['error']}: {r['message']}",
             f"close() did not return within {timeout_s:.0f} s (killed)",
@@ -108,8 +109,18 @@ def run_vec_case(case: str, timeout_s: float = TIMEOUT_S) -> FaultOutcome:
         tail = (stderr.strip().splitlines() or [""])[-1]
         return FaultOutcome(case, "crash", 0.0, tail, f"exit code {proc.returncode}")
     r = json.loads(lines[-1])
-    outcome = "clear error" if r["error"] else "no error"
+    outcome = _judge(r) if r["error"] else "no error"
     return FaultOutcome(case, outcome, r["seconds"], f"{r['error']}: {r['message']}", r["close"])
+
+
+# What a dead worker's pipe raises: true, but it names neither the worker nor the cause.
+LOW_LEVEL = ("ConnectionResetError", "BrokenPipeError", "EOFError", "ConnectionError")
+
+
+def _judge(r: dict) -> str:
+    """'clear error' if the exception says a worker died, else 'unclear error'."""
+    said = re.search(r"worker|process|died|killed|exit", r["message"], re.I)
+    return "unclear error" if r["error"] in LOW_LEVEL and not said else "clear error"
 
 
 def _env_workers(pid: int) -> list[int]:
@@ -250,6 +261,7 @@ def main(argv: list[str] | None = None) -> None:
         description=__doc__.splitlines()[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter
     )
     p.add_argument("--cases", default=",".join(CASES), help=f"comma list of {', '.join(CASES)}")
+    p.add_argument("--no-results", action="store_true", help="do not write RESULTS.md")
     p.add_argument("--child", default=None, help=argparse.SUPPRESS)
     a = p.parse_args(argv)
     if a.child:
@@ -258,7 +270,17 @@ def main(argv: list[str] | None = None) -> None:
     outcomes = run_all(tuple(c for c in a.cases.split(",") if c))
     for o in outcomes:
         print(json.dumps(asdict(o)))
-    print(report_body(outcomes))
+    body = report_body(outcomes)
+    print(body)
+    if not a.no_results and a.cases == ",".join(CASES):
+        from affsim.benchmarks.results import update_section
+
+        update_section(
+            "vector-fault",
+            "Faults: a vector-env worker killed midway",
+            "python -m affsim.benchmarks.vector_fault",
+            body,
+        )
 
 
 if __name__ == "__main__":

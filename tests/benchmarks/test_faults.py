@@ -67,3 +67,13 @@ def test_a_killed_tiny_dataset_build_resumes_byte_identical(tmp_path) -> None:
     assert t.identical and t.differences == (), t
     assert r.files >= 3 and (keep / "dataset-trial1" / "manifest.json").exists()
     assert r.command.startswith("affsim dataset build") and sys.executable not in r.command
+
+
+def test_a_bare_pipe_error_is_not_a_clear_worker_death() -> None:
+    from affsim.benchmarks.vector_fault import _judge
+
+    bare = {"error": "ConnectionResetError", "message": "[Errno 104] Connection reset by peer"}
+    assert _judge(bare) == "unclear error"
+    named = {"error": "RuntimeError", "message": "worker 1 died (exit code -9)"}
+    assert _judge(named) == "clear error"
+    assert _judge({"error": "EOFError", "message": "worker 1 exited"}) == "clear error"
