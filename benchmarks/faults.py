@@ -402,6 +402,17 @@ def report_body(results: list[TargetResult], cfg: FaultsConfig) -> str:
     return "\n".join(lines)
 
 
+def load_results(path: Path) -> list[TargetResult]:
+    """The results a run printed as JSON (``[asdict(TargetResult), ...]``)."""
+    out = []
+    for r in json.loads(path.read_text()):
+        trials = tuple(
+            Trial(**{**t, "differences": tuple(t["differences"])}) for t in r.pop("trials")
+        )
+        out.append(TargetResult(**r, trials=trials))
+    return out
+
+
 def main(argv: list[str] | None = None) -> None:
     d = FaultsConfig()
     p = argparse.ArgumentParser(
@@ -416,6 +427,11 @@ def main(argv: list[str] | None = None) -> None:
         "--vector", action="store_true", help="also run the vector-env worker-kill cases"
     )
     p.add_argument("--no-results", action="store_true", help="do not write RESULTS.md")
+    p.add_argument(
+        "--report-only",
+        default="",
+        help="report the results JSON an earlier run printed (a file) instead of running",
+    )
     a = p.parse_args(argv)
     cfg = FaultsConfig(
         trials=a.trials,
@@ -425,8 +441,10 @@ def main(argv: list[str] | None = None) -> None:
         steps=a.steps,
         write_results=not a.no_results,
     )
-    results = run(cfg)
+    results = load_results(Path(a.report_only)) if a.report_only else run(cfg)
     body = report_body(results, cfg)
+    if a.report_only:
+        body += "\nThe tables are those of an earlier run of this command, re-reported from the JSON it printed.\n"
     if a.vector:
         from affsim.benchmarks.vector_fault import report_body as vector_body
         from affsim.benchmarks.vector_fault import run_all

@@ -77,3 +77,15 @@ def test_a_bare_pipe_error_is_not_a_clear_worker_death() -> None:
     named = {"error": "RuntimeError", "message": "worker 1 died (exit code -9)"}
     assert _judge(named) == "clear error"
     assert _judge({"error": "EOFError", "message": "worker 1 exited"}) == "clear error"
+
+
+def test_results_round_trip_through_their_json(tmp_path) -> None:
+    from dataclasses import asdict
+
+    from affsim.benchmarks.faults import TargetResult, Trial, load_results
+
+    t = Trial("train", 1, 3.5, True, "6 files, checkpoint step 4", 2.0, False, ("differs x",))
+    r = TargetResult("train", "affsim train ...", 10.0, 2.0, 6, (t,))
+    (tmp_path / "r.json").write_text(json.dumps([asdict(r)]))
+    assert load_results(tmp_path / "r.json") == [r]
+    assert r.identical == 0
