@@ -98,7 +98,7 @@ def record_grasp(cfg: ClipConfig) -> Clip:
 
     t0 = time.perf_counter()
     env = gym.make(
-        "affsim/Grasp-v0",
+        "affsim/Grasp-v1",
         render_mode="rgb_array",
         split="test",
         categories=[cfg.category],

@@ -76,14 +76,14 @@ def region_pictures(cfg: DemoConfig, data: Path, predictors: dict, out: Path) ->
 
 
 def grasp_pictures(cfg: DemoConfig, predictor, out: Path) -> list[tuple[Path, dict]]:
-    """Grasp-v0 episodes played by the 3D-ADLLM-guided planner, rendered after the grasp."""
+    """Grasp-v1 episodes played by the 3D-ADLLM-guided planner, rendered after the grasp."""
     import gymnasium as gym
     from affsim.envs.policies import PredictorPolicy
 
     from affsim import envs  # noqa: F401  (registers the ids)
 
     env = gym.make(
-        "affsim/Grasp-v0", render_mode="rgb_array", split="test", instruction_split="paraphrase"
+        "affsim/Grasp-v1", render_mode="rgb_array", split="test", instruction_split="paraphrase"
     )
     policy = PredictorPolicy(env, predictor, seed=0)
     shots = []

@@ -36,7 +36,8 @@ from affsim.benchmarks.results import update_section
 
 from affsim.io import write_json, write_text
 
-ENV_IDS = ("affsim/Touch-v0", "affsim/Grasp-v0")
+# -v1: an episode whose asked region the view hides is redrawn, as the oracle benchmark draws
+ENV_IDS = ("affsim/Touch-v1", "affsim/Grasp-v1")
 MODEL_POLICIES = {"OpenAD-guided": "openad", "3D-ADLLM-guided": "adllm"}
 # The informed references (told the true category and affordance), by their module:factory.
 REFERENCE_POLICIES = {
@@ -103,7 +104,7 @@ def env_categories(cfg: TasksConfig) -> dict[str, list[str]]:
         return dict.fromkeys(ENV_IDS, cats)
 
     wanted = set(cfg.categories or trained_categories(cfg.checkpoints))
-    pairs = {"affsim/Touch-v0": TOUCH_PAIRS, "affsim/Grasp-v0": GRASP_PAIRS}
+    pairs = {"affsim/Touch-v1": TOUCH_PAIRS, "affsim/Grasp-v1": GRASP_PAIRS}
     return {env_id: sorted(set(pairs[env_id]) & wanted) for env_id in ENV_IDS}
 
 

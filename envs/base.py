@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 from affsim.envs import render as draw
 from affsim.envs.actions import Workspace, check_action
-from affsim.envs.config import EnvConfig
+from affsim.envs.config import MAX_REDRAWS, EnvConfig
 from affsim.envs.objects import ObjectPool, PoolObject
 from affsim.envs.registration import InstructionText, warn_if_next_step
 from gymnasium import spaces
@@ -77,6 +77,7 @@ class _Episode:
     view_centre: np.ndarray
     view_radius: float
     object_id: str = ""  # the object's id (objects=), or "{category}/{seed}" (procedural)
+    redraws: int = 0  # draws replaced because the asked region showed too few points
     done: bool = False
     overlay: dict[str, Any] = field(default_factory=dict)  # what render() draws of the action
 
@@ -246,16 +247,22 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
         """
         super().reset(seed=seed)
         rng = self.np_random
-        drawn = self._draw_episode(rng, options or {})
-        category, affordance, k, obj_seed, question, item = drawn
-        r = self.config.placement_range
-        xy = rng.uniform(-r, r, size=2)
-        yaw = float(rng.uniform(0.0, 2.0 * np.pi))
-        entry = self._entry(category, obj_seed, item)
-        scene = entry.scene
-        scene.place_object(np.array([xy[0], xy[1], 0.0]), yaw)
-        cloud = self._sensor.observe(scene, rng)
-        aff = vocab.AFFORDANCE_INDEX[affordance]
+        redraws = 0
+        while True:
+            drawn = self._draw_episode(rng, options or {})
+            category, affordance, k, obj_seed, question, item = drawn
+            r = self.config.placement_range
+            xy = rng.uniform(-r, r, size=2)
+            yaw = float(rng.uniform(0.0, 2.0 * np.pi))
+            entry = self._entry(category, obj_seed, item)
+            scene = entry.scene
+            scene.place_object(np.array([xy[0], xy[1], 0.0]), yaw)
+            cloud = self._sensor.observe(scene, rng)
+            aff = vocab.AFFORDANCE_INDEX[affordance]
+            shown = int(cloud.labels[:, aff].sum())
+            if shown >= self.config.min_region_points or redraws == MAX_REDRAWS:
+                break
+            redraws += 1  # the next draw continues the same generator: still the seed's
         obs: dict[str, Any] = {
             "points": np.clip(cloud.points, -POINT_BOUND, POINT_BOUND).astype(np.float32),
             "instruction": question,
@@ -288,6 +295,7 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
             view_centre=centre,
             view_radius=float(np.linalg.norm(corners - centre, axis=1).max()),
             object_id=f"{category}/{obj_seed}" if item is None else item.object_id,
+            redraws=redraws,
         )
         info = self._episode_info()
         info.update(
@@ -313,6 +321,7 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
             "object_index": ep.object_index,
             "object_seed": ep.object_seed,
             "object_id": ep.object_id,
+            "redraws": ep.redraws,
         }
 
     # ------------------------------------------------------------------- step

@@ -14,9 +14,16 @@ import sys
 POLICIES = ("random", "oracle", "predictor")
 # Every registered id (affsim.envs.registration.ENV_IDS; a test keeps the two
 # equal), written out so that ``affsim --help`` imports no gymnasium.
-ENV_IDS = ("affsim/Touch-v0", "affsim/Grasp-v0", "affsim/GraspControl-v0")
+ENV_IDS = (
+    "affsim/Touch-v0",
+    "affsim/Grasp-v0",
+    "affsim/GraspControl-v0",
+    "affsim/Touch-v1",
+    "affsim/Grasp-v1",
+    "affsim/GraspControl-v1",
+)
 # The one-step ids that eval-policy's policies (random, oracle, predictor) act on.
-EVAL_ENV_IDS = ("affsim/Touch-v0", "affsim/Grasp-v0")
+EVAL_ENV_IDS = ("affsim/Touch-v0", "affsim/Grasp-v0", "affsim/Touch-v1", "affsim/Grasp-v1")
 INSTRUCTION_SPLIT_HELP = (
     "questions: train, closed, paraphrase or open (default: closed, the held-out "
     "questions of 3D-AffordanceLLM; train with --split train)"
@@ -33,9 +40,10 @@ def add_eval_policy(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--env",
-        default="affsim/Grasp-v0",
+        default="affsim/Grasp-v1",
         help=f"registered env id: {', '.join(ENV_IDS)} (eval-policy runs {' and '.join(EVAL_ENV_IDS)}"
-        "; GraspControl-v0 is the step-by-step control env for RL agents: "
+        "; -v1 redraws episodes whose asked region the view hides, -v0 keeps them; "
+        "GraspControl is the step-by-step control env for RL agents: "
         "python -m affsim.benchmarks.rl)",
     )
     p.add_argument(

@@ -88,6 +88,11 @@ def _objects(value: Any) -> tuple:
     return tuple(out)
 
 
+# Redraws of one reset at most (min_region_points): a region no view can show
+# (asked on an object whose every draw hides it) ends the loop with the last draw.
+MAX_REDRAWS = 20
+
+
 @dataclass(frozen=True)
 class EnvConfig:
     """Keyword arguments of affsim/Touch-v0 and affsim/Grasp-v0 (all JSON-serialisable)."""
@@ -125,6 +130,11 @@ class EnvConfig:
     touch_standoff: float = 0.1  # m: a touch starts this far back from its aimed point
     touch_reach: float = 0.1  # m: ... and sweeps this far past it at most
     max_cached_scenes: int = 8  # compiled scenes kept (least recently used dropped)
+    # Redraw an episode (from the same generator, so still determined by the seed)
+    # while its asked region shows fewer points than this in the observation, as the
+    # oracle benchmark does; at most MAX_REDRAWS times.  0 keeps every draw, hidden
+    # regions included (the raw distribution, and the -v0 ids' default).
+    min_region_points: int = 0
     render_width: int = 640  # render("rgb_array") size, pixels
     render_height: int = 480
 
@@ -224,6 +234,10 @@ class EnvConfig:
                 ),
             )
         set_("max_cached_scenes", check_int("max_cached_scenes", self.max_cached_scenes, 1))
+        set_(
+            "min_region_points",
+            check_int("min_region_points", self.min_region_points, 0, self.n_points),
+        )
         # The sensor validates its own fields (resolution, noise, dropout, elevation).
         self.camera_config()
 

@@ -70,7 +70,7 @@ from affsim.sim.scoring import wilson_interval
 class EvalConfig:
     """``affsim eval-policy``."""
 
-    env: str = "affsim/Grasp-v0"  # registered env id
+    env: str = "affsim/Grasp-v1"  # registered env id
     policy: str | None = (
         None  # "random", "oracle" or "predictor"; None: predictor if given, else oracle
     )
@@ -256,6 +256,8 @@ RECORD_KEYS = (
     "distance_to_region",
     "part",
     "blowup",
+    "start_blocked",
+    "redraws",
 )
 
 
@@ -520,7 +522,7 @@ def _batch(cfg: EvalConfig, venv, policy, first: int) -> list[dict[str, Any]]:
 
 
 def evaluate_policy(
-    env: str = "affsim/Grasp-v0",
+    env: str = "affsim/Grasp-v1",
     predictor: Any = None,
     *,
     progress: bool | None = None,
@@ -560,6 +562,11 @@ def _summarise(cfg: EvalConfig, records: list[dict[str, Any]], seconds: float) -
         "planned_rate": float(np.mean([r["planned"] for r in records])),
         "mean_distance_to_region": float(np.mean(dists)) if dists else None,
         "per_category": {c: _rate(v) for c, v in sorted(by_cat.items())},
+        # episodes whose first draws hid the asked region (min_region_points), by category
+        "redrawn": sum(r.get("redraws", 0) > 0 for r in records),
+        "redrawn_per_category": {
+            c: sum(r.get("redraws", 0) > 0 for r in v) for c, v in sorted(by_cat.items())
+        },
         "per_affordance": {a: _rate(v) for a, v in sorted(by_aff.items())},
         "seconds": seconds,
         "episodes_per_second": len(records) / seconds if seconds > 0 else None,
@@ -581,11 +588,15 @@ def format_summary(result: EvalResult) -> str:
         "per category:",
     ]
     width = max(len(c) for c in s["per_category"])
+    redrawn = s.get("redrawn_per_category", {})
     for c, r in s["per_category"].items():
         clo, chi = r["ci95"]
         lines.append(
             f"  {c:<{width}}  {r['successes']:>4}/{r['episodes']:<4} {r['success_rate']:.3f}  ({clo:.3f}-{chi:.3f})"
+            + (f"  {redrawn[c]} redrawn" if redrawn.get(c) else "")
         )
+    if s.get("redrawn"):
+        lines.append(f"{s['redrawn']} episodes redrawn: their first draws hid the asked region")
     rate = s["episodes_per_second"]
     resumed = s.get("resumed_episodes") or 0
     lines.append(
@@ -645,7 +656,7 @@ def check_env(env_id: str) -> None:
         raise ValueError(
             f"--env {env_id} is a multi-step control env (an RL agent moves the gripper step by "
             "step), and eval-policy's policies plan one whole action per episode: use --env "
-            "affsim/Grasp-v0 (the same grasp-and-lift task in one step) or affsim/Touch-v0; "
+            "affsim/Grasp-v1 (the same grasp-and-lift task in one step) or affsim/Touch-v1; "
             "train and evaluate RL agents on GraspControl-v0 with python -m affsim.benchmarks.rl"
         )
 

@@ -19,7 +19,7 @@ from gymnasium.vector import AutoresetMode
 from scipy.spatial import cKDTree
 
 from affsim import vocab
-from affsim.checks import check_float
+from affsim.checks import check_bool, check_float
 from affsim.sim.grasp_pose import GripperSpec, pose_from_approach_yaw
 from affsim.sim.gripper import mat_to_quat
 from affsim.sim.primitives import (
@@ -85,8 +85,15 @@ class ControlConfig:
     # ... and of success: at least (max episode steps) x (the dense weights' sum), so
     # succeeding (which ends the episode) always pays more than hovering near the region.
     success_bonus: float = 50.0
+    # How the fingers action maps to the finger actuators' target.  False (-v0): an
+    # opening of 0..8 cm, so a closed hand squeezes only kp x the object's half-width
+    # (~8 N on a 4 cm handle).  True (-v1): -1..1 spans the target from the planner's
+    # squeeze target (closed past zero: the 40 N force limit, as affsim.sim.primitives.grasp
+    # squeezes) to fully open, so what an agent can hold matches what the planner holds.
+    squeeze: bool = False
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "squeeze", check_bool("squeeze", self.squeeze))
         if self.scores not in SCORE_MODES:
             raise ValueError(f"scores must be one of {SCORE_MODES}, got {self.scores!r}")
         for name, (low, high, low_open, unit) in _CONTROL_BOUNDS.items():
@@ -250,6 +257,15 @@ class GraspControlEnv(AffordanceEnv):
       object id, ``split="all"``) draws your own objects instead of the
       procedural ones; without it every seed gives the same episode as before
       (``info`` gains ``object_id``).
+    * v1 (``affsim/GraspControl-v1``, the same class): ``min_region_points=20`` by
+      default, so an episode whose asked region shows fewer than 20 points in
+      the observation (a closed appliance asked "contain") is redrawn from the
+      same generator, as the oracle benchmark draws them; ``info["redraws"]``
+      counts the replaced draws (every id reports it; 0 on -v0, whose
+      default keeps the raw distribution).  And ``squeeze=True``: the
+      fingers action spans the actuators' target from the planner's squeeze
+      (-1: closed past zero, pressing at the 40 N force limit) to fully open,
+      where -v0's -1 commanded a zero gap and so squeezed only kp x half-width.
     """
 
     metadata: ClassVar[dict[str, Any]] = {
@@ -408,8 +424,15 @@ class GraspControlEnv(AffordanceEnv):
             # pushes ever harder; capping the lead caps that force.
             target = hand + lead * (cfg.max_lead / n)
         yaw = c.yaw + cfg.max_rotation * float(a[3])
-        opening = 0.5 * (float(a[4]) + 1.0) * self.max_opening
-        d.ctrl[scene.actuators] = opening / 2
+        u_open = 0.5 * (float(a[4]) + 1.0)
+        if cfg.squeeze:
+            low = self.scene_config.dynamics.squeeze_target  # < 0: closed and pressing
+            half = low + u_open * (self.max_opening / 2 - low)
+            opening = max(0.0, 2.0 * half)  # the commanded gap (a squeeze commands none)
+        else:
+            opening = u_open * self.max_opening
+            half = opening / 2
+        d.ctrl[scene.actuators] = half
         p0, y0 = c.target, c.yaw
         k = self.n_substeps
         for i in range(1, k + 1):

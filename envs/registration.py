@@ -36,18 +36,35 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import read_from_shared_memory
 
+# What the -v1 ids draw: the oracle benchmark's visibility bar (MIN_VISIBLE_POINTS
+# in benchmarks/oracle.py).  A constant here: this module stays light to import.
+V1_MIN_REGION_POINTS = 20
+
 ENV_IDS: dict[str, str] = {
     "affsim/Touch-v0": "affsim.envs.touch:TouchEnv",
     "affsim/Grasp-v0": "affsim.envs.grasp:GraspEnv",
     "affsim/GraspControl-v0": "affsim.envs.grasp_control:GraspControlEnv",
+    "affsim/Touch-v1": "affsim.envs.touch:TouchEnv",
+    "affsim/Grasp-v1": "affsim.envs.grasp:GraspEnv",
+    "affsim/GraspControl-v1": "affsim.envs.grasp_control:GraspControlEnv",
+}
+# A -v0 id is frozen; -v1 is the same class with these defaults (the envs'
+# Version History says why).  Users' kwargs override them.
+ID_KWARGS: dict[str, dict[str, Any]] = {
+    "affsim/Touch-v1": {"min_region_points": V1_MIN_REGION_POINTS},
+    "affsim/Grasp-v1": {"min_region_points": V1_MIN_REGION_POINTS},
+    "affsim/GraspControl-v1": {"min_region_points": V1_MIN_REGION_POINTS, "squeeze": True},
 }
 # The TimeLimit of the multi-step ids (the one-step ones end by themselves).
-MAX_EPISODE_STEPS: dict[str, int] = {"affsim/GraspControl-v0": 50}
+MAX_EPISODE_STEPS: dict[str, int] = {"affsim/GraspControl-v0": 50, "affsim/GraspControl-v1": 50}
 # What plain ``gym.make_vec(id, n)`` builds (functions below, one per id).
 VECTOR_ENTRY_POINTS: dict[str, str] = {
     "affsim/Touch-v0": "affsim.envs.registration:touch_v0_vector",
     "affsim/Grasp-v0": "affsim.envs.registration:grasp_v0_vector",
     "affsim/GraspControl-v0": "affsim.envs.registration:grasp_control_v0_vector",
+    "affsim/Touch-v1": "affsim.envs.registration:touch_v1_vector",
+    "affsim/Grasp-v1": "affsim.envs.registration:grasp_v1_vector",
+    "affsim/GraspControl-v1": "affsim.envs.registration:grasp_control_v1_vector",
 }
 
 
@@ -61,6 +78,7 @@ def register_envs() -> None:
                 nondeterministic=False,
                 max_episode_steps=MAX_EPISODE_STEPS.get(env_id),
                 vector_entry_point=VECTOR_ENTRY_POINTS[env_id],
+                kwargs=dict(ID_KWARGS.get(env_id, {})),
             )
 
 
@@ -100,6 +118,21 @@ def grasp_v0_vector(num_envs: int = 1, **kwargs: Any) -> gym.vector.SyncVectorEn
 def grasp_control_v0_vector(num_envs: int = 1, **kwargs: Any) -> gym.vector.SyncVectorEnv:
     """``gym.make_vec("affsim/GraspControl-v0", n)``: see :func:`make_vector_env`."""
     return make_vector_env("affsim/GraspControl-v0", num_envs, **kwargs)
+
+
+def touch_v1_vector(num_envs: int = 1, **kwargs: Any) -> gym.vector.SyncVectorEnv:
+    """``gym.make_vec("affsim/Touch-v1", n)``: see :func:`make_vector_env`."""
+    return make_vector_env("affsim/Touch-v1", num_envs, **kwargs)
+
+
+def grasp_v1_vector(num_envs: int = 1, **kwargs: Any) -> gym.vector.SyncVectorEnv:
+    """``gym.make_vec("affsim/Grasp-v1", n)``: see :func:`make_vector_env`."""
+    return make_vector_env("affsim/Grasp-v1", num_envs, **kwargs)
+
+
+def grasp_control_v1_vector(num_envs: int = 1, **kwargs: Any) -> gym.vector.SyncVectorEnv:
+    """``gym.make_vec("affsim/GraspControl-v1", n)``: see :func:`make_vector_env`."""
+    return make_vector_env("affsim/GraspControl-v1", num_envs, **kwargs)
 
 
 def make_vec(

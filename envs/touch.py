@@ -111,6 +111,12 @@ class TouchEnv(AffordanceEnv):
       object id, ``split="all"``) draws your own objects instead of the
       procedural ones; without it every seed gives the same episode as before
       (``info`` gains ``object_id``).
+    * v1 (``affsim/Touch-v1``, the same class): ``min_region_points=20`` by
+      default, so an episode whose asked region shows fewer than 20 points in
+      the observation (a closed appliance asked "contain") is redrawn from the
+      same generator, as the oracle benchmark draws them; ``info["redraws"]``
+      counts the replaced draws (every id reports it; 0 on -v0, whose
+      default keeps the raw distribution).
     """
 
     task = "touch"

@@ -76,7 +76,7 @@ def test_help_shows_defaults(capsys) -> None:
         main(["eval-policy", "--help"])
     assert exc.value.code == 0
     out = " ".join(capsys.readouterr().out.split())
-    assert "(default: 100)" in out and "(default: affsim/Grasp-v0)" in out
+    assert "(default: 100)" in out and "(default: affsim/Grasp-v1)" in out
 
 
 def test_env_help_lists_every_registered_id(capsys) -> None:
@@ -119,15 +119,15 @@ def test_version(tmp_path: Path) -> None:
 
 
 def test_unknown_env_version_names_the_registered_ids(capsys) -> None:
-    err = _one_line_error(capsys, "eval-policy", "--env", "affsim/Grasp-v1", "--episodes", "1")
-    assert "'affsim/Grasp-v1' is not a registered env id" in err
+    err = _one_line_error(capsys, "eval-policy", "--env", "affsim/Grasp-v9", "--episodes", "1")
+    assert "'affsim/Grasp-v9' is not a registered env id" in err
     for env_id in ENV_IDS:
         assert env_id in err
 
 
 def test_graspcontrol_in_eval_policy_says_why_and_what_to_use(capsys) -> None:
     err = _one_line_error(capsys, "eval-policy", "--env", "affsim/GraspControl-v0")
-    assert "multi-step control env" in err and "--env affsim/Grasp-v0" in err
+    assert "multi-step control env" in err and "--env affsim/Grasp-v1" in err
     assert "affsim.benchmarks.rl" in err
 
 
@@ -230,8 +230,8 @@ def test_an_unsafe_pickle_is_refused_through_the_console_script(tmp_path: Path) 
 
 def test_debug_shows_the_traceback(capsys) -> None:
     for argv in (
-        ["--debug", "eval-policy", "--env", "affsim/Grasp-v1"],
-        ["eval-policy", "--env", "affsim/Grasp-v1", "--debug"],
+        ["--debug", "eval-policy", "--env", "affsim/Grasp-v9"],
+        ["eval-policy", "--env", "affsim/Grasp-v9", "--debug"],
     ):
         with pytest.raises(ValueError, match="not a registered env id"):
             main(argv)

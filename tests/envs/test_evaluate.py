@@ -128,17 +128,17 @@ def test_outputs_are_named_by_what_made_them() -> None:
     touch = EvalConfig(env="affsim/Touch-v0", predictor="./mypred.py:Factory")
     assert touch.out_path == Path("reports/eval/Touch-v0_predictor-mypred.Factory_test_seed0.json")
     assert touch.records_path == touch.out_path.with_suffix(".jsonl")
-    assert EvalConfig().out_path == Path("reports/eval/Grasp-v0_oracle_test_seed0.json")
+    assert EvalConfig().out_path == Path("reports/eval/Grasp-v1_oracle_test_seed0.json")
     val = EvalConfig(policy="random", seed=7, split="val")
-    assert val.out_path == Path("reports/eval/Grasp-v0_random_val_seed7.json")
+    assert val.out_path == Path("reports/eval/Grasp-v1_random_val_seed7.json")
     # questions other than the default are part of the name; the default's are not
     assert (
-        EvalConfig(instruction_split="open").out_path.name == "Grasp-v0_oracle_test_seed0_open.json"
+        EvalConfig(instruction_split="open").out_path.name == "Grasp-v1_oracle_test_seed0_open.json"
     )
-    assert EvalConfig(split="train").out_path.name == "Grasp-v0_oracle_train_seed0.json"
+    assert EvalConfig(split="train").out_path.name == "Grasp-v1_oracle_train_seed0.json"
     ref = EvalConfig(predictor="affsim.benchmarks.references:whole_object")
     assert ref.out_path.name == (
-        "Grasp-v0_predictor-affsim.benchmarks.references.whole_object_test_seed0.json"
+        "Grasp-v1_predictor-affsim.benchmarks.references.whole_object_test_seed0.json"
     )
 
     class Named:
@@ -149,5 +149,5 @@ def test_outputs_are_named_by_what_made_them() -> None:
         def predict_batch(self, points, instructions): ...
 
     obj = EvalConfig(predictor=Named())
-    assert obj.out_path.name == "Grasp-v0_predictor-my_model_v2_fp16_test_seed0.json"
+    assert obj.out_path.name == "Grasp-v1_predictor-my_model_v2_fp16_test_seed0.json"
     assert EvalConfig(out="x/y.json").out_path == Path("x/y.json")

@@ -37,5 +37,5 @@ def test_record_video_writes_a_readable_clip(env_id: str, tmp_path: Path) -> Non
     frames = iio.imread(clips[0], plugin="FFMPEG")
     assert frames.shape == (steps + 1, H, W, 3) and frames.dtype == np.uint8  # reset + each step
     assert frames.std() > 5  # a rendered scene, not a blank frame
-    if env_id != "affsim/GraspControl-v0":
+    if "GraspControl" not in env_id:
         assert steps == 1  # a one-step env: before and after its action

@@ -141,15 +141,15 @@ def test_plain_make_vec_keeps_a_multi_step_envs_mode_and_time_limit() -> None:
 def test_explicit_next_step_vector_env_warns_once(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(registration, "_warned_next_step", False)
     with pytest.warns(UserWarning, match="NEXT_STEP") as caught:
-        gym.make_vec("affsim/Touch-v0", 2, vectorization_mode="sync", **SMALL).close()
+        gym.make_vec("affsim/Touch-v1", 2, vectorization_mode="sync", **SMALL).close()
     ours = [w for w in caught if "NEXT_STEP" in str(w.message)]
     assert len(ours) == 1 and ours[0].filename == __file__  # once, at the caller's line
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # once per process; same-step is silent
-        gym.make_vec("affsim/Touch-v0", 1, vectorization_mode="sync", **SMALL).close()
+        gym.make_vec("affsim/Touch-v1", 1, vectorization_mode="sync", **SMALL).close()
         monkeypatch.setattr(registration, "_warned_next_step", False)
         gym.make_vec(
-            "affsim/Touch-v0",
+            "affsim/Touch-v1",
             1,
             vectorization_mode="sync",
             vector_kwargs={"autoreset_mode": gym.vector.AutoresetMode.SAME_STEP},
