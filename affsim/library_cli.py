@@ -7,7 +7,7 @@ be a PartNet shape folder (``result.json`` and ``objs/``) or a folder of
 meshes, each with its sidecar beside it (``NAME.labels.json``,
 ``NAME.labels.npz``, ``NAME.json`` or ``NAME.npz``).  Every object is built
 before any is written, so a bad one leaves the library as it was.
-``--check`` then runs the oracle in Grasp-v0 on each object written
+``--check`` then runs the oracle in Grasp-v1 on each object written
 (:mod:`affsim.envs.library_check`, found by name: affsim never imports envs).
 
 ``affsim objects --library LIB`` lists a library's objects.
@@ -54,7 +54,7 @@ class ImportConfig:
     collision: str = "coacd"  # "coacd" (cached) or "hull"
     physics: ImportPhysics | None = None  # mass, density, ... (None: none given)
     replace: bool = False  # overwrite an object of the same id
-    check: bool = False  # run the oracle in Grasp-v0 on each object written
+    check: bool = False  # run the oracle in Grasp-v1 on each object written
     check_episodes: int = 10  # episodes per grasp-type affordance of the check
 
     def __post_init__(self) -> None:
@@ -308,7 +308,7 @@ def add_import_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument("--wall-thickness", type=float, default=None, help="shell wall, m")
     p.add_argument("--replace", action="store_true", help="overwrite an object of the same id")
-    p.add_argument("--check", action="store_true", help="run the oracle in Grasp-v0 on it")
+    p.add_argument("--check", action="store_true", help="run the oracle in Grasp-v1 on it")
     p.add_argument("--check-episodes", type=int, default=10, help="episodes per affordance")
     p.set_defaults(handler=main_import)
     return p

@@ -1,7 +1,7 @@
-"""Is a newly imported object graspable?  The oracle's Grasp-v0 rate on it.
+"""Is a newly imported object graspable?  The oracle's Grasp-v1 rate on it.
 
 ``affsim import --check`` calls :func:`oracle_grasp_check` on each object it
-wrote: ``episodes`` Grasp-v0 episodes per grasp-type affordance the object
+wrote: ``episodes`` Grasp-v1 episodes per grasp-type affordance the object
 carries (grasp, wrap_grasp, lift), seeds ``seed .. seed + episodes - 1``,
 with the ground-truth oracle (:class:`affsim.envs.policies.OraclePolicy`).
 The oracle plans on the true region, so a low rate says the physics or the
@@ -50,7 +50,7 @@ class GraspCheck:
         tail = f" (failures: {fails})" if fails else ""
         return (
             f"  check {self.object_id} {self.affordance}: oracle grasped it "
-            f"{self.successes}/{self.episodes} in Grasp-v0{tail}"
+            f"{self.successes}/{self.episodes} in Grasp-v1{tail}"
         )
 
 
@@ -62,7 +62,7 @@ def oracle_grasp_check(
     seed: int = 0,
     affordances: tuple[str, ...] = (),
 ) -> list[GraspCheck]:
-    """The oracle's success over ``episodes`` Grasp-v0 episodes per grasp-type affordance.
+    """The oracle's success over ``episodes`` Grasp-v1 episodes per grasp-type affordance.
 
     Args:
         obj: the object.
@@ -79,7 +79,7 @@ def oracle_grasp_check(
     todo = [a for a in found if not affordances or a in affordances]
     out = []
     for aff in todo:
-        env = gym.make("affsim/Grasp-v0", objects=[obj], split="all", affordances=[aff])
+        env = gym.make("affsim/Grasp-v1", objects=[obj], split="all", affordances=[aff])
         wins, phases = 0, Counter()
         try:
             for i in range(episodes):

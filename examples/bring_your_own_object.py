@@ -10,7 +10,7 @@ the command line:
         --category Kettle --mass 0.8 --out WORK/lib --check
     affsim objects --library WORK/lib
     affsim show kettle --library WORK/lib --affordance grasp -o kettle.png
-    affsim eval-policy --env affsim/Grasp-v0 --split all --episodes 10 \\
+    affsim eval-policy --env affsim/Grasp-v1 --split all --episodes 10 \\
         --env-kwargs '{"objects": "WORK/lib", "affordances": ["grasp"]}'
 """
 
@@ -39,15 +39,15 @@ def main(work: Path, episodes: int, model: str | None) -> dict[str, float]:
     # 3. look at it
     print(describe_object(kettle))
     print("drew", draw_object(kettle, work / "kettle_grasp.png", affordance="grasp"))
-    # 4. the oracle (the true region -> the grasp planner) and a model in Grasp-v0
+    # 4. the oracle (the true region -> the grasp planner) and a model in Grasp-v1
     env_kwargs = {"objects": str(lib), "affordances": ["grasp"]}
     common = dict(split="all", episodes=episodes, env_kwargs=env_kwargs, progress=False)
     rates = {}
-    oracle = evaluate_policy("affsim/Grasp-v0", out=str(work / "oracle.json"), **common)
+    oracle = evaluate_policy("affsim/Grasp-v1", out=str(work / "oracle.json"), **common)
     rates["oracle"] = oracle.summary["success_rate"]
     if model is not None:
         guided = evaluate_policy(
-            "affsim/Grasp-v0", predictor=model, out=str(work / "model.json"), **common
+            "affsim/Grasp-v1", predictor=model, out=str(work / "model.json"), **common
         )
         rates[model] = guided.summary["success_rate"]
     for name, rate in rates.items():

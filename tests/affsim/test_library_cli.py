@@ -186,7 +186,7 @@ def test_import_check_runs_the_oracle_on_the_object(tmp_path, kettle_files) -> N
          str(tmp_path / "lib"), "--mass", "0.8", "--check", "--check-episodes", "3"]
     )  # fmt: skip
     printed = args.handler(args)
-    assert "check kettle grasp: oracle grasped it 3/3 in Grasp-v0" in printed
+    assert "check kettle grasp: oracle grasped it 3/3 in Grasp-v1" in printed
     # the 15 cm body is wider than the 8 cm gripper: the check says so
     assert "check kettle wrap_grasp: oracle grasped it 0/3" in printed
 
