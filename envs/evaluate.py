@@ -672,7 +672,10 @@ def check_env_kwargs(cfg: EvalConfig) -> None:
     try:
         gym.make(cfg.env, **cfg.make_kwargs()).close()
     except (TypeError, ValueError, gym.error.Error) as err:
-        raise ValueError(f"--env {cfg.env} --env-kwargs {cfg.env_kwargs}: {err}") from None
+        # gymnasium re-raises a TypeError with "... was raised from the environment
+        # creator for ID with kwargs (...)": the kwargs are named here already
+        message = str(err).split(" was raised from the environment creator")[0]
+        raise ValueError(f"--env {cfg.env} --env-kwargs {cfg.env_kwargs}: {message}") from None
 
 
 def main_from_args(args: argparse.Namespace) -> str:

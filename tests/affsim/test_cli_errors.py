@@ -143,6 +143,7 @@ def test_graspcontrol_in_eval_policy_says_why_and_what_to_use(capsys) -> None:
 def test_bad_env_kwargs(capsys, kwargs: str, says: str) -> None:
     err = _one_line_error(capsys, "eval-policy", "--env-kwargs", kwargs, "--episodes", "1")
     assert says in err
+    assert "raised from the environment creator" not in err  # gymnasium's suffix is dropped
 
 
 BROKEN = {
