@@ -25,6 +25,7 @@ one (:func:`warn_if_next_step`).  The instruction's Text space is
 
 from __future__ import annotations
 
+import functools
 import os
 import sys
 import warnings
@@ -163,9 +164,23 @@ def make_vec(
         # (shared memory is correct too: see InstructionText).
         vk["shared_memory"] = False
     vk.update(vector_kwargs or {})
+    if vectorization_mode == "async":
+        # gym.make_vec's own AsyncVectorEnv gives a bare pipe error when a worker dies
+        # and then hangs in close(): this subclass names the worker and closes
+        from affsim.envs.worker_guard import GuardedAsyncVectorEnv
+
+        register_envs()
+        fns = [functools.partial(_make_registered, env_id, kwargs) for _ in range(num_envs)]
+        return GuardedAsyncVectorEnv(fns, **vk)
     return gym.make_vec(
         env_id, num_envs=num_envs, vectorization_mode=vectorization_mode, vector_kwargs=vk, **kwargs
     )
+
+
+def _make_registered(env_id: str, kwargs: dict[str, Any]) -> gym.Env:
+    """``gym.make`` in a (spawned) worker, registering the ids first (no .pth needed)."""
+    register_envs()
+    return gym.make(env_id, **kwargs)
 
 
 class InstructionText(spaces.Text):
