@@ -359,6 +359,8 @@ def main(argv: list[str] | None = None) -> None:
         f"python -m affsim.benchmarks.soak --touch-episodes {cfg.touch_episodes} "
         f"--grasp-episodes {cfg.grasp_episodes} --sample-every {cfg.sample_every}"
     )
+    if cfg.warmup != d.warmup:
+        command += f" --warmup {cfg.warmup:g}"
     if a.report_only:
         growths = report(read_samples(Path(cfg.csv_path)), cfg, command)
     else:
