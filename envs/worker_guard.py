@@ -17,6 +17,7 @@ which affsim does not replace.
 from __future__ import annotations
 
 import signal
+import time
 from typing import Any
 
 import gymnasium as gym
@@ -47,6 +48,11 @@ class GuardedAsyncVectorEnv(gym.vector.AsyncVectorEnv):
         return [(i, p.exitcode) for i, p in enumerate(self.processes) if not p.is_alive()]
 
     def _worker_died(self, call: str, err: BaseException) -> WorkerDiedError:
+        # the pipe can fail a moment before the dead process is reaped: wait up to
+        # 2 s for it, so the message can name it
+        deadline = time.monotonic() + 2.0
+        while not self._dead_workers() and time.monotonic() < deadline:
+            time.sleep(0.05)
         dead = self._dead_workers()
         who = ", ".join(f"worker {i} (pid {self.processes[i].pid}, {_exit(c)})" for i, c in dead)
         self.close(terminate=True)

@@ -16,8 +16,7 @@ from affsim.envs.worker_guard import WorkerDiedError
 venv = envs.make_vec("affsim/Touch-v1", 2, "async", categories=["Mug"], n_points=256, n_cameras=1)
 venv.reset(seed=0)
 venv.step(np.zeros((2, 6), dtype=np.float32))
-os.kill(venv.processes[1].pid, signal.SIGKILL)
-venv.processes[1].join()
+os.kill(venv.processes[1].pid, signal.SIGKILL)  # and step at once, before it is reaped
 try:
     venv.step(np.zeros((2, 6), dtype=np.float32))
 except WorkerDiedError as err:
