@@ -1068,6 +1068,10 @@ CLI_CASES: list[tuple[str, tuple[str, ...]]] = [
     ("unknown subcommand", ("frobnicate",)),
     (
         "eval-policy unknown env version",
+        ("eval-policy", "--env", "affsim/Grasp-v9", "--episodes", "1"),
+    ),
+    (
+        "eval-policy Grasp-v1 (released after the v0 ids)",
         ("eval-policy", "--env", "affsim/Grasp-v1", "--episodes", "1"),
     ),
     ("eval-policy unknown env", ("eval-policy", "--env", "Pong-v5", "--episodes", "1")),
@@ -1310,6 +1314,8 @@ CLI_CASES: list[tuple[str, tuple[str, ...]]] = [
 CLI_OK = {
     # Nothing to resume: the run starts from episode 0 and writes every record.
     "eval-policy --resume without a run": r"wrote .*none\.json",
+    # affsim/Grasp-v1 is a registered id now (it was the probe's unknown version).
+    "eval-policy Grasp-v1 (released after the v0 ids)": r"wrote .*Grasp-v1",
 }
 for _label, _argv in CLI_CASES:
     _add(Case(f"affsim {_label}", "CLI arguments", None, argv=_argv, ok_stdout=CLI_OK.get(_label)))

@@ -66,6 +66,7 @@ def test_every_group_has_cases_and_the_issue_s_cli_inputs_are_there() -> None:
     argvs = [" ".join(c.argv) for c in CASES.values() if c.group == "CLI arguments"]
     for needle in (
         "--env affsim/Grasp-v1",
+        "--env affsim/Grasp-v9",
         "--env affsim/GraspControl-v0",
         "evil.pkl",
         "--predictor no_such_module_xyz:Factory",
