@@ -20,9 +20,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import torch
+from torch import nn
+
 from affsim.benchmarks.results import update_section
 from affsim.model.backbones import BACKBONES, PointBertEncoder, build_backbone
-from torch import nn
 
 # Benchmarked networks: registry names, plus Point-BERT and the Point
 # Transformer with attention at full resolution (the paper's layout).

@@ -117,8 +117,9 @@ def must_raise(call: Callable[[], object]) -> tuple[bool, str]:
 
 
 def _env(env_id: str, **kw):
-    import affsim.envs  # noqa: F401
     import gymnasium as gym
+
+    import affsim.envs  # noqa: F401
 
     env = gym.make(env_id, **{**SMALL, **kw})
     env.reset(seed=0)
@@ -201,8 +202,9 @@ def _action_cases() -> None:
         _add(Case(f"{short}: action out of range (clipped)", "env actions", clipped))
 
         def before_reset(work: Path, env_id=env_id):
-            import affsim.envs  # noqa: F401
             import gymnasium as gym
+
+            import affsim.envs  # noqa: F401
 
             env = gym.make(env_id, **SMALL)
             return must_raise(lambda: env.step(env.action_space.sample()))
@@ -274,8 +276,9 @@ def _kwarg_cases() -> None:
         for label, kw, match in KWARG_CASES:
 
             def fn(work: Path, env_id=env_id, kw=kw):
-                import affsim.envs  # noqa: F401
                 import gymnasium as gym
+
+                import affsim.envs  # noqa: F401
 
                 def make():
                     env = gym.make(env_id, **kw)
@@ -287,8 +290,9 @@ def _kwarg_cases() -> None:
             _add(Case(f"{short}: {label}", "env kwargs", fn, match))
 
     def grasp_only_category(work: Path):
-        import affsim.envs  # noqa: F401
         import gymnasium as gym
+
+        import affsim.envs  # noqa: F401
 
         return must_raise(lambda: gym.make("affsim/Grasp-v0", categories=["Door"]))
 
@@ -323,8 +327,9 @@ def _option_cases() -> None:
         for label, options, match in OPTION_CASES:
 
             def fn(work: Path, env_id=env_id, options=options):
-                import affsim.envs  # noqa: F401
                 import gymnasium as gym
+
+                import affsim.envs  # noqa: F401
 
                 env = gym.make(env_id, **SMALL, objects_per_split=10)
                 return must_raise(lambda: env.reset(seed=0, options=options))
@@ -337,8 +342,9 @@ def _option_cases() -> None:
         ):
 
             def fn(work: Path, env_id=env_id, seed=seed):
-                import affsim.envs  # noqa: F401
                 import gymnasium as gym
+
+                import affsim.envs  # noqa: F401
 
                 env = gym.make(env_id, **SMALL)
                 return must_raise(lambda: env.reset(seed=seed))
@@ -806,8 +812,9 @@ def _checkpoint_cases() -> None:
 
     def nan_weights(ck: Path) -> None:
         import torch
-        from affsim.model.checkpoint import _write_weights  # noqa: F401
         from safetensors.torch import load_file, save_file
+
+        from affsim.model.checkpoint import _write_weights  # noqa: F401
 
         p = ck / "model.safetensors"
         st = load_file(str(p))

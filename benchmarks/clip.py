@@ -91,9 +91,9 @@ def write_mp4(frames: list[np.ndarray], path: str | Path, fps: int) -> Path:
 def record_grasp(cfg: ClipConfig) -> Clip:
     """Run one oracle grasp episode on Grasp-v0, film its physics, write the MP4."""
     import gymnasium as gym
-    from affsim.envs.policies import OraclePolicy
 
     from affsim import envs  # noqa: F401  (registers the ids)
+    from affsim.envs.policies import OraclePolicy
     from affsim.sim.primitives import grasp
 
     t0 = time.perf_counter()

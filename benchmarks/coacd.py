@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
-from affsim.benchmarks.results import update_section
 
+from affsim.benchmarks.results import update_section
 from affsim.importers import CoacdConfig, load_labeled_mesh
 from affsim.importers.coacd_cache import DEFAULT_COACD
 

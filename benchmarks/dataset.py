@@ -13,9 +13,8 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from affsim.benchmarks.results import update_section
-
 from affsim import vocab
+from affsim.benchmarks.results import update_section
 from affsim.dataset.build import BuildConfig, build
 
 

@@ -21,9 +21,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from affsim.benchmarks import clip, real_shapes, segmentation, tasks
 from tqdm import tqdm
 
+from affsim.benchmarks import clip, real_shapes, segmentation, tasks
 from affsim.io import atomic_path, write_text
 
 
@@ -78,9 +78,9 @@ def region_pictures(cfg: DemoConfig, data: Path, predictors: dict, out: Path) ->
 def grasp_pictures(cfg: DemoConfig, predictor, out: Path) -> list[tuple[Path, dict]]:
     """Grasp-v1 episodes played by the 3D-ADLLM-guided planner, rendered after the grasp."""
     import gymnasium as gym
-    from affsim.envs.policies import PredictorPolicy
 
     from affsim import envs  # noqa: F401  (registers the ids)
+    from affsim.envs.policies import PredictorPolicy
 
     env = gym.make(
         "affsim/Grasp-v1", render_mode="rgb_array", split="test", instruction_split="paraphrase"

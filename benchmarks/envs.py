@@ -29,10 +29,10 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from affsim.benchmarks.results import update_section
-from affsim.envs.config import EnvConfig
 
 from affsim import envs
+from affsim.benchmarks.results import update_section
+from affsim.envs.config import EnvConfig
 
 _DEFAULTS = EnvConfig()
 

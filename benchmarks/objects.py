@@ -12,10 +12,10 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from affsim.benchmarks.results import update_section
 from tqdm import tqdm
 
 from affsim import vocab
+from affsim.benchmarks.results import update_section
 from affsim.objects import make_object
 
 

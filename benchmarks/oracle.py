@@ -29,11 +29,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from affsim.benchmarks.results import update_section
-from affsim.envs.config import EnvConfig
 from tqdm import tqdm
 
 from affsim import vocab
+from affsim.benchmarks.results import update_section
+from affsim.envs.config import EnvConfig
 from affsim.io import write_json
 from affsim.objects import make_object
 from affsim.sim.planner import plan_grasps, plan_touch

@@ -29,8 +29,8 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from affsim.benchmarks.results import update_section
 
+from affsim.benchmarks.results import update_section
 from affsim.objects import make_object
 from affsim.sim.scene import Scene
 from affsim.sim.sensors import CameraConfig, PointCloudSensor

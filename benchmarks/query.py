@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+
 from affsim.benchmarks.results import update_section
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -21,6 +21,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
+
 from affsim.benchmarks.real_shapes import (
     KNIFE_GRASP,
     REAL_DIR,
@@ -31,8 +33,6 @@ from affsim.benchmarks.real_shapes import (
     summarise,
 )
 from affsim.benchmarks.results import update_section
-from tqdm import tqdm
-
 from affsim.io import write_json, write_text
 
 UPSIDE_DOWN = np.diag([1.0, -1.0, -1.0]).astype(np.float32)  # 180 degrees about x: a rotation

@@ -33,10 +33,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from affsim.benchmarks.results import update_section
 from tqdm import tqdm
 
 from affsim import instructions, vocab
+from affsim.benchmarks.results import update_section
 from affsim.io import write_json, write_text
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -42,10 +42,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch
-from affsim.benchmarks.results import RESULTS, update_section
-from affsim.envs.actions import WORKSPACE_MARGIN, WORKSPACE_SCALE
-from affsim.envs.grasp_control import GRIPPER_KEYS
-from affsim.envs.wrappers import EncodeInstruction
 from gymnasium import spaces
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
@@ -55,6 +51,10 @@ from torch import nn
 from tqdm import tqdm
 
 from affsim import envs
+from affsim.benchmarks.results import RESULTS, update_section
+from affsim.envs.actions import WORKSPACE_MARGIN, WORKSPACE_SCALE
+from affsim.envs.grasp_control import GRIPPER_KEYS
+from affsim.envs.wrappers import EncodeInstruction
 from affsim.io import atomic_path, write_json
 from affsim.sim.scoring import wilson_interval
 

@@ -48,11 +48,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from affsim import instructions, vocab
 from affsim.benchmarks import references as shared
 from affsim.benchmarks.references import references, trained_categories
 from affsim.benchmarks.results import update_section
-
-from affsim import instructions, vocab
 from affsim.dataset.build import BuildConfig, build
 from affsim.dataset.reader import MIN_REGION_POINTS, IrasDataset
 from affsim.io import write_json, write_text

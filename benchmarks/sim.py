@@ -18,8 +18,8 @@ import time
 
 import mujoco
 import numpy as np
-from affsim.benchmarks.results import update_section
 
+from affsim.benchmarks.results import update_section
 from affsim.objects import make_object
 from affsim.sim.grasp_pose import GraspPose, hand_rotation
 from affsim.sim.physics import HOLD_SLIP_BOUND

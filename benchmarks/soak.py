@@ -187,9 +187,10 @@ def soak_task(
     env_id: str, episodes: int, kwargs: dict, cfg: SoakConfig, csv_path: Path | None
 ) -> list[Sample]:
     """Run ``episodes`` consecutive episodes of ``env_id`` and sample every ``cfg.sample_every``."""
-    import affsim.envs  # noqa: F401  (registers the ids)
     import gymnasium as gym
     from tqdm import tqdm
+
+    import affsim.envs  # noqa: F401  (registers the ids)
 
     task = env_id.split("/")[-1].split("-")[0].lower()
     env = gym.make(env_id, **kwargs)
@@ -262,7 +263,6 @@ def _fmt_range(r: tuple[int, int]) -> str:
 def report(by_task: dict[str, list[Sample]], cfg: SoakConfig, command: str) -> dict[str, Growth]:
     """Fit, plot and (if ``cfg.write_results``) write the RESULTS section."""
     from affsim.benchmarks.results import update_section
-
     from affsim.io import write_json
 
     growths = {}

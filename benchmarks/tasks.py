@@ -33,7 +33,6 @@ from pathlib import Path
 from affsim.benchmarks import references as shared
 from affsim.benchmarks.references import CHECKPOINTS, trained_categories
 from affsim.benchmarks.results import update_section
-
 from affsim.io import write_json, write_text
 
 # -v1: an episode whose asked region the view hides is redrawn, as the oracle benchmark draws
@@ -152,10 +151,9 @@ def policies(cfg: TasksConfig, prior_data: Path | None) -> dict[str, tuple[str, 
 
 
 def run(cfg: TasksConfig) -> dict:
+    from affsim import vocab
     from affsim.envs.evaluate import EvalConfig
     from affsim.envs.evaluate import run as evaluate
-
-    from affsim import vocab
 
     categories = env_categories(cfg)
     unknown = sorted({c for cs in categories.values() for c in cs if not vocab.is_known_category(c)})

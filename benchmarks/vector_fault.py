@@ -46,9 +46,10 @@ class FaultOutcome:
 
 
 def _child_vec(standard: bool) -> dict:
-    import affsim.envs as envs
     import gymnasium as gym
     import numpy as np
+
+    import affsim.envs as envs
 
     if standard:
         venv = gym.make_vec("affsim/Touch-v0", num_envs=2, vectorization_mode="async", **ENV_KWARGS)

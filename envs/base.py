@@ -23,17 +23,17 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import mujoco
 import numpy as np
-from affsim.envs import render as draw
-from affsim.envs.actions import Workspace, check_action
-from affsim.envs.config import MAX_REDRAWS, EnvConfig
-from affsim.envs.objects import ObjectPool, PoolObject
-from affsim.envs.registration import InstructionText, warn_if_next_step
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 from scipy.spatial import cKDTree
 
 from affsim import instructions, vocab
 from affsim.checks import check_int
+from affsim.envs import render as draw
+from affsim.envs.actions import Workspace, check_action
+from affsim.envs.config import MAX_REDRAWS, EnvConfig
+from affsim.envs.objects import ObjectPool, PoolObject
+from affsim.envs.registration import InstructionText, warn_if_next_step
 from affsim.objects import LabeledObject, make_object
 from affsim.sim.gl import RendererSlot
 from affsim.sim.scene import Scene, SceneConfig

@@ -53,14 +53,14 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from affsim.envs.commands import ENV_IDS, EVAL_ENV_IDS, POLICIES
-from affsim.envs.episode_log import EpisodeLog
-from affsim.envs.policies import PredictorPolicy, make_policy
-from affsim.envs.predictor import InformedPredictor, Predictor, is_informed
 from gymnasium.vector.async_vector_env import AsyncState
 from tqdm import tqdm
 
 from affsim import envs  # noqa: F401  (registers the ids)
+from affsim.envs.commands import ENV_IDS, EVAL_ENV_IDS, POLICIES
+from affsim.envs.episode_log import EpisodeLog
+from affsim.envs.policies import PredictorPolicy, make_policy
+from affsim.envs.predictor import InformedPredictor, Predictor, is_informed
 from affsim.io import write_json
 from affsim.plugins import call_factory, predictor_label, spec_name
 from affsim.sim.scoring import wilson_interval

@@ -6,10 +6,10 @@ from typing import Any
 
 import mujoco
 import numpy as np
+
 from affsim.envs import render as draw
 from affsim.envs.actions import GRASP_DIM, decode_grasp, encode_grasp
 from affsim.envs.base import AffordanceEnv, _Episode
-
 from affsim.sim.grasp_pose import GraspPose
 from affsim.sim.primitives import GraspConfig, grasp
 from affsim.sim.scoring import score_grasp

@@ -9,17 +9,17 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import mujoco
 import numpy as np
-from affsim.envs import render as draw
-from affsim.envs.actions import DOWN, check_action
-from affsim.envs.base import POINT_BOUND, AffordanceEnv, _copy_obs
-from affsim.envs.config import EnvConfig
-from affsim.envs.predictor import Predictor, check_scores
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 from scipy.spatial import cKDTree
 
 from affsim import vocab
 from affsim.checks import check_bool, check_float
+from affsim.envs import render as draw
+from affsim.envs.actions import DOWN, check_action
+from affsim.envs.base import POINT_BOUND, AffordanceEnv, _copy_obs
+from affsim.envs.config import EnvConfig
+from affsim.envs.predictor import Predictor, check_scores
 from affsim.sim.grasp_pose import GripperSpec, pose_from_approach_yaw
 from affsim.sim.gripper import mat_to_quat
 from affsim.sim.primitives import (

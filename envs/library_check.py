@@ -15,10 +15,10 @@ from collections import Counter
 from dataclasses import dataclass
 
 import gymnasium as gym
-from affsim.envs.objects import task_affordances
-from affsim.envs.policies import OraclePolicy
 
 from affsim.checks import check_int
+from affsim.envs.objects import task_affordances
+from affsim.envs.policies import OraclePolicy
 from affsim.objects import LabeledObject
 
 

@@ -25,9 +25,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from affsim.envs.config import GRASP_PAIRS, TASK_PAIRS, EnvConfig
-
 from affsim import vocab
+from affsim.envs.config import GRASP_PAIRS, TASK_PAIRS, EnvConfig
 from affsim.library import LIBRARY_FILE, OBJECT_FILE, read_library, read_object
 from affsim.objects import LabeledObject
 

@@ -26,6 +26,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
 from affsim.envs.actions import (
     GRASP_DIM,
     TOUCH_DIM,
@@ -36,7 +37,6 @@ from affsim.envs.actions import (
 )
 from affsim.envs.commands import POLICIES
 from affsim.envs.predictor import InformedPredictor, Predictor, check_scores, is_informed
-
 from affsim.sim.grasp_pose import GripperSpec
 from affsim.sim.planner import GraspPlannerConfig, TouchPlannerConfig, plan_grasps, plan_touch
 

@@ -6,10 +6,10 @@ from typing import Any
 
 import mujoco
 import numpy as np
+
 from affsim.envs import render as draw
 from affsim.envs.actions import TOUCH_DIM, decode_touch, encode_touch
 from affsim.envs.base import AffordanceEnv, _Episode
-
 from affsim.sim.primitives import touch
 from affsim.sim.scoring import score_touch
 

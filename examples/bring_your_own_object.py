@@ -21,7 +21,6 @@ import tempfile
 from pathlib import Path
 
 from affsim.envs.evaluate import evaluate_policy
-
 from affsim.importers import load_labeled_mesh
 from affsim.importers.example_mesh import write_kettle
 from affsim.library import write_object

@@ -41,12 +41,12 @@ from functools import lru_cache
 
 import torch
 import torch.nn.functional as F
+from torch import nn
+
 from affsim.model.backbones.point_bert import PointBertConfig, PointBertEncoder
 from affsim.model.llm import SYSTEM_PROMPT, LlmConfig, load_llm
 from affsim.model.rops import PointSegmenter, SegmenterConfig, mlp
 from affsim.model.state import load_parts_state_dict, parts_state_dict
-from torch import nn
-
 from affsim.vocab import NUM_AFFORDANCES
 
 POINT_PLACEHOLDER = "<point_cloud>"  # where the point tokens go in the user turn

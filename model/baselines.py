@@ -23,11 +23,11 @@ from dataclasses import asdict, dataclass, field
 
 import torch
 import torch.nn.functional as F
-from affsim.model.backbones import build_backbone
-from affsim.model.rops import TEXT_DIM, mlp
 from torch import nn
 
 from affsim import vocab
+from affsim.model.backbones import build_backbone
+from affsim.model.rops import TEXT_DIM, mlp
 
 CLASS_TEXTS: tuple[str, ...] = ("none", *(vocab.display_name(a) for a in vocab.AFFORDANCES))
 

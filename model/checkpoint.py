@@ -26,7 +26,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import torch
-from affsim.model.state import check_state
 from safetensors.torch import load_file
 from safetensors.torch import save as safetensors_bytes
 from torch import nn
@@ -34,6 +33,7 @@ from torch import nn
 from affsim import vocab
 from affsim.instructions import ANSWER
 from affsim.io import make_temp_dir
+from affsim.model.state import check_state
 
 FORMAT = "affsim-checkpoint-v1"
 KINDS = ("adllm", "rops", "openad", "closed_set")

@@ -28,18 +28,18 @@ from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
-from affsim.model.metrics import (
-    DEFAULT_THRESHOLD,
-    SegmentationMetrics,
-    SegmentationResult,
-    jsonable,
-)
 from tqdm import tqdm
 
 from affsim.dataset.build import SPLITS, VIEWS
 from affsim.dataset.reader import IrasDataset, IrasItem
 from affsim.instructions import INSTRUCTION_SPLITS, STYLES
 from affsim.io import write_json
+from affsim.model.metrics import (
+    DEFAULT_THRESHOLD,
+    SegmentationMetrics,
+    SegmentationResult,
+    jsonable,
+)
 from affsim.plugins import call_factory, predictor_label, spec_name
 
 

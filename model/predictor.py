@@ -21,6 +21,9 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from safetensors import SafetensorError
+
+from affsim.dataset.affordancenet import check_up_axis, up_rotation
 from affsim.model.backbones.ops import farthest_point_sample, gather, knn
 from affsim.model.checkpoint import (
     KINDS,
@@ -32,9 +35,6 @@ from affsim.model.checkpoint import (
 )
 from affsim.model.data import normalize_points
 from affsim.model.runtime import TEXT_KINDS, ModelRuntime
-from safetensors import SafetensorError
-
-from affsim.dataset.affordancenet import check_up_axis, up_rotation
 
 MIN_POINTS = 16  # fewer points than this is not a cloud a model can segment
 PREDICTOR_KINDS = tuple(k for k in KINDS if k != "rops")  # kinds that answer affordance questions

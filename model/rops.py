@@ -20,10 +20,10 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 
 import torch
-from affsim.model.backbones import build_backbone
-from affsim.model.decoder import AffordanceDecoder, AffordanceDecoderConfig
 from torch import nn
 
+from affsim.model.backbones import build_backbone
+from affsim.model.decoder import AffordanceDecoder, AffordanceDecoderConfig
 from affsim.vocab import NUM_AFFORDANCES
 
 TEXT_DIM = 384  # all-MiniLM-L6-v2

@@ -23,9 +23,10 @@ from dataclasses import dataclass
 
 import torch
 import torch.nn.functional as F
+from torch import nn
+
 from affsim.model.data import Batch
 from affsim.model.losses import MaskLoss, dense_label_loss, mask_loss
-from torch import nn
 
 TEXT_KINDS = ("rops", "openad", "closed_set")  # kinds prompted by sentence embeddings
 

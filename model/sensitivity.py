@@ -28,6 +28,8 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
+
+from affsim import vocab
 from affsim.model.metrics import (
     DEFAULT_THRESHOLD,
     binarize,
@@ -35,8 +37,6 @@ from affsim.model.metrics import (
     confusion_counts,
     instance_level,
 )
-
-from affsim import vocab
 
 
 def mask_overlap(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -23,6 +23,10 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from tqdm import tqdm
+
+from affsim.dataset.reader import IrasDataset, IrasItem, RopsDataset
+from affsim.io import remove_stale_temporaries, write_text
 from affsim.model import metrics
 from affsim.model.augment import NO_AUGMENT, AugmentConfig, augment_items, augment_points
 from affsim.model.checkpoint import (
@@ -45,10 +49,6 @@ from affsim.model.data import (
 from affsim.model.runtime import TEXT_KINDS, LossWeights, ModelRuntime
 from affsim.model.state import load_parts_state_dict
 from affsim.model.train_config import TrainConfig
-from tqdm import tqdm
-
-from affsim.dataset.reader import IrasDataset, IrasItem, RopsDataset
-from affsim.io import remove_stale_temporaries, write_text
 
 logger = logging.getLogger(__name__)
 
@@ -255,9 +255,8 @@ def validate(
     beside ``val_overlap_gt`` for the true regions, and ``val_swapped_miou_i``,
     the swapped masks scored against the original regions.
     """
-    from affsim.model.sensitivity import mask_overlap, swap_affordance
-
     from affsim import instructions, vocab
+    from affsim.model.sensitivity import mask_overlap, swap_affordance
 
     runtime.model.eval()
     preds, gts, classes = [], [], []

@@ -18,12 +18,13 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
+from torch import nn
+
 from affsim.model.backbones.dgcnn import Dgcnn, DgcnnConfig
 from affsim.model.backbones.ops import farthest_point_sample, gather, interpolate, knn
 from affsim.model.backbones.point_bert import PointBertConfig, PointBertEncoder
 from affsim.model.backbones.point_transformer import PointTransformer, PointTransformerConfig
 from affsim.model.backbones.pointnet2 import PointNet2, PointNet2Config
-from torch import nn
 
 
 @dataclass(frozen=True)

@@ -18,9 +18,10 @@ import functools
 from dataclasses import dataclass
 
 import torch
+from torch import Tensor, nn
+
 from affsim.model.backbones.layers import PointNorm, input_features, mlp
 from affsim.model.backbones.ops import gather, knn
-from torch import Tensor, nn
 
 _LeakyReLU = functools.partial(nn.LeakyReLU, 0.2)
 

@@ -15,9 +15,10 @@ from dataclasses import dataclass
 
 import torch
 import torch.nn.functional as F
+from torch import Tensor, nn
+
 from affsim.model.backbones.layers import mlp
 from affsim.model.backbones.ops import farthest_point_sample, gather, knn
-from torch import Tensor, nn
 
 
 @dataclass(frozen=True)

@@ -21,9 +21,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import torch
+from torch import Tensor, nn
+
 from affsim.model.backbones.layers import PointNorm, input_features, mlp
 from affsim.model.backbones.ops import farthest_point_sample, gather, interpolate, knn
-from torch import Tensor, nn
 
 
 @dataclass(frozen=True)

@@ -12,12 +12,12 @@ import sys
 from pathlib import Path
 
 import pytest
-from affsim.envs.commands import ENV_IDS, EVAL_ENV_IDS
-from affsim.envs.registration import ENV_IDS as REGISTERED
 
 import affsim
 from affsim.cli import _parser, main
 from affsim.dataset.build import BuildConfig, build
+from affsim.envs.commands import ENV_IDS, EVAL_ENV_IDS
+from affsim.envs.registration import ENV_IDS as REGISTERED
 
 SMALL = json.dumps({"categories": ["Mug", "Knife"], "n_points": 256, "n_cameras": 1})
 ENV = {**os.environ, "HF_HUB_OFFLINE": "1", "MUJOCO_GL": "egl", "OMP_NUM_THREADS": "1"}

@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 
 import pytest
+
 from affsim.benchmarks.bad_inputs import CASES, GROUPS, Case, classify, report_body, run_case
 
 

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from affsim.benchmarks.clip import ClipConfig, record_grasp
 
 pytest.importorskip("moviepy", reason="the video extra (pip install -e '.[video]')")

@@ -7,6 +7,7 @@ import sys
 
 import numpy as np
 import pytest
+
 from affsim.benchmarks.faults import (
     FaultsConfig,
     _cli,

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from affsim.benchmarks.oracle import MIN_VISIBLE_POINTS, REDRAW_STRIDE, Episode, _setup, run_episode
-
 from affsim.objects import make_object
 
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import json
 
 import numpy as np
-from affsim.benchmarks import real_frames
-from affsim.benchmarks.real_frames import FRAMES, FramesConfig, run
 
 from affsim import vocab
+from affsim.benchmarks import real_frames
+from affsim.benchmarks.real_frames import FRAMES, FramesConfig, run
 
 
 class TopOfTheFrame:

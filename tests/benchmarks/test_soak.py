@@ -7,6 +7,7 @@ import threading
 from pathlib import Path
 
 import pytest
+
 from affsim.benchmarks.soak import (
     Sample,
     SoakConfig,

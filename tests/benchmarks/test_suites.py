@@ -6,13 +6,13 @@ import json
 
 import numpy as np
 import pytest
-from affsim.benchmarks import real_shapes, references, segmentation, tasks
-from affsim.model.priors import CategoryPrior, WholeObject
-from affsim.model.reference import RandomPredictor
 
 from affsim import instructions, vocab
+from affsim.benchmarks import real_shapes, references, segmentation, tasks
 from affsim.dataset.build import BuildConfig, build
 from affsim.dataset.reader import IrasDataset
+from affsim.model.priors import CategoryPrior, WholeObject
+from affsim.model.reference import RandomPredictor
 
 
 class Truth:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from affsim.envs.actions import (
     Workspace,
     decode_grasp,
@@ -12,7 +13,6 @@ from affsim.envs.actions import (
     encode_touch,
     unit,
 )
-
 from affsim.sim.grasp_pose import pose_from_approach_yaw
 
 WS = Workspace.from_points(np.array([[0.0, 0.0, 0.0], [0.1, 0.2, 0.3]]))

@@ -6,6 +6,7 @@ import itertools
 import json
 
 import pytest
+
 from affsim.envs.config import GRASP_PAIRS, SPLIT_OFFSETS, TOUCH_PAIRS, EnvConfig
 
 

@@ -8,11 +8,11 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
+
+from affsim import envs  # noqa: F401  (registers the ids)
 from affsim.envs.config import EnvConfig
 from affsim.envs.objects import load_objects, object_split
 from affsim.envs.policies import OraclePolicy
-
-from affsim import envs  # noqa: F401  (registers the ids)
 from affsim.importers import load_labeled_mesh
 from affsim.importers.example_mesh import write_kettle
 from affsim.library import write_object

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from affsim.envs.episode_log import EpisodeLog, read_log
 from affsim.envs.evaluate import EvalConfig, run
 

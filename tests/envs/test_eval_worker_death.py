@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
+
 from affsim.envs import evaluate
 from affsim.envs.evaluate import EvalConfig, WorkerDied, run
 

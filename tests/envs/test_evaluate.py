@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 import pytest
+
 from affsim.envs.commands import add_eval_policy
 from affsim.envs.evaluate import EvalConfig, config_from_args, load_predictor, run
 

@@ -9,13 +9,14 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
+from env_fixtures import SMALL
+from gymnasium.envs.registration import EnvSpec
+from gymnasium.utils.env_checker import check_env, data_equivalence
+
 from affsim.envs import make_vec
 from affsim.envs.grasp_control import DOWN, GRIPPER_KEYS, TERMS, ControlConfig, hand_quat
 from affsim.envs.policies import OraclePolicy
 from affsim.envs.wrappers import EncodeInstruction, decode_instruction
-from env_fixtures import SMALL
-from gymnasium.envs.registration import EnvSpec
-from gymnasium.utils.env_checker import check_env, data_equivalence
 
 ENV_ID = "affsim/GraspControl-v0"
 

@@ -7,9 +7,9 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
-from affsim.envs.grasp_control import ControlConfig
 
 from affsim import envs  # noqa: F401  (registers the ids)
+from affsim.envs.grasp_control import ControlConfig
 
 ALL_IDS = ("affsim/Touch-v0", "affsim/Grasp-v0", "affsim/GraspControl-v0")
 

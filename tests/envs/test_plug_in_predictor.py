@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from affsim.envs.evaluate import EvalConfig, evaluate_policy, load_predictor
 
 from affsim.cli import main
+from affsim.envs.evaluate import EvalConfig, evaluate_policy, load_predictor
 
 ROOT = Path(__file__).resolve().parents[2]
 SMALL = {"categories": ["Mug"], "n_points": 512, "n_cameras": 1}
@@ -95,8 +95,9 @@ def test_one_command_from_a_scratch_folder(scratch: Path) -> None:
 def test_three_lines_of_python(scratch: Path, monkeypatch) -> None:
     monkeypatch.syspath_prepend(str(scratch))  # as `python run.py` does for run.py's folder
     # the three lines
-    from affsim.envs.evaluate import evaluate_policy as ev
     from mypred import Factory
+
+    from affsim.envs.evaluate import evaluate_policy as ev
 
     result = ev("affsim/Touch-v0", predictor=Factory(), episodes=2, env_kwargs=SMALL)
     assert result.summary["policy"] == "predictor" and result.summary["episodes"] == 2

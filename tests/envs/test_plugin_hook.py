@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
+
 from affsim.envs import plugin_hook
 
 VENV_SITE = site.getsitepackages()[0]

@@ -7,6 +7,7 @@ import stat
 from pathlib import Path
 
 import pytest
+
 from affsim.envs import plugin_hook
 
 

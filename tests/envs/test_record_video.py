@@ -7,8 +7,9 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
-from affsim.envs.registration import ENV_IDS
 from gymnasium.wrappers import RecordVideo
+
+from affsim.envs.registration import ENV_IDS
 
 pytest.importorskip("moviepy", reason="the video extra (pip install -e '.[video]')")
 iio = pytest.importorskip("imageio.v3")

@@ -7,9 +7,9 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
-from affsim.envs.evaluate import evaluate_policy
 
 from affsim import envs  # noqa: F401  (registers the ids)
+from affsim.envs.evaluate import evaluate_policy
 
 HIDDEN = {  # a closed appliance asked "contain": the region is often inside
     "categories": ["Microwave", "Dishwasher"],

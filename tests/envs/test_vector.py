@@ -5,8 +5,9 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-from affsim.envs import make_vec
 from env_fixtures import SMALL
+
+from affsim.envs import make_vec
 
 
 def _run(venv: gym.vector.VectorEnv) -> tuple[dict, dict]:

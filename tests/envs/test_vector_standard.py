@@ -23,14 +23,15 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
-from affsim.envs import registration
-from affsim.envs.registration import InstructionText, SharedTexts
 from env_fixtures import SMALL
 from gymnasium.vector.utils import (
     create_shared_memory,
     read_from_shared_memory,
     write_to_shared_memory,
 )
+
+from affsim.envs import registration
+from affsim.envs.registration import InstructionText, SharedTexts
 
 SCRIPT = Path(__file__).with_name("vector_paths.py")
 ROOT = SCRIPT.parents[2]

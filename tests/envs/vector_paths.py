@@ -19,9 +19,9 @@ import warnings
 
 import gymnasium as gym
 import numpy as np
-from affsim.envs.wrappers import EncodeInstruction, decode_instruction
 
 from affsim import envs  # noqa: F401  (registers the ids)
+from affsim.envs.wrappers import EncodeInstruction, decode_instruction
 
 ENV_ID = "affsim/Touch-v0"
 KWARGS = {"categories": ["Mug", "Knife"], "n_points": 128, "n_cameras": 1}

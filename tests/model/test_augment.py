@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from affsim.model.augment import (
     NO_AUGMENT,
     AugmentConfig,

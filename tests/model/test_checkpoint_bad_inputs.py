@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 import torch
+
 from affsim.model.checkpoint import load_train_state, read_info
 
 
@@ -20,9 +21,8 @@ def _folder(tmp_path: Path, config: object) -> Path:
 
 
 def _valid_config() -> dict:
-    from affsim.model.checkpoint import FORMAT
-
     from affsim import vocab
+    from affsim.model.checkpoint import FORMAT
 
     return {
         "format": FORMAT,

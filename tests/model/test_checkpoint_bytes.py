@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import torch
-from affsim.model.checkpoint import _write_weights
 from safetensors import safe_open
 from safetensors.torch import load_file
+
+from affsim.model.checkpoint import _write_weights
 
 
 def test_the_same_weights_give_the_same_file_bytes(tmp_path) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 import torch
+
 from affsim.model.decoder import AffordanceDecoder, AffordanceDecoderConfig
 
 

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from affsim.model.evaluation import EvalSegConfig, run_eval_seg
 
 from affsim.cli import main
 from affsim.dataset.build import BuildConfig, build
+from affsim.model.evaluation import EvalSegConfig, run_eval_seg
 
 ROOT = Path(__file__).resolve().parents[2]
 

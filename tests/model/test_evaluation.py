@@ -10,6 +10,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+from affsim.cli import main
+from affsim.dataset.build import BuildConfig, build
+from affsim.dataset.reader import IrasDataset
 from affsim.model.commands import add_eval_seg
 from affsim.model.evaluation import (
     EvalSegConfig,
@@ -19,10 +23,6 @@ from affsim.model.evaluation import (
     run_eval_seg,
 )
 from affsim.model.reference import RandomPredictor
-
-from affsim.cli import main
-from affsim.dataset.build import BuildConfig, build
-from affsim.dataset.reader import IrasDataset
 
 PAPER_COLUMNS = ("mIoU^c", "Acc^c", "mAcc^c", "mIoU^i", "mAcc^i", "mPrec^i", "mRec^i", "mAP50^i")
 

@@ -19,6 +19,7 @@ from pathlib import Path
 import pytest
 import torch
 import torch.nn.functional as F
+
 from affsim.model import llm
 from affsim.model.llm import AFF_TOKEN, ANSWER, LlmBundle, LlmConfig, load_llm
 

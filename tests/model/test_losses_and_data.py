@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 import torch
-from affsim.model.data import normalize_points, unbalanced_factors
-from affsim.model.losses import bce_loss, dice_loss, mask_loss
 
 from affsim import vocab
+from affsim.model.data import normalize_points, unbalanced_factors
+from affsim.model.losses import bce_loss, dice_loss, mask_loss
 
 
 def test_dice_of_a_perfect_and_a_disjoint_prediction() -> None:

@@ -7,9 +7,9 @@ import math
 
 import numpy as np
 import pytest
-from affsim.model import metrics as M
 
 from affsim import vocab
+from affsim.model import metrics as M
 
 # Two samples of 4 points.
 #   A: gt 1100, scores .9 .2 .7 .1 -> pred 1010: TP 1, FP 1, FN 1 -> IoU 1/3

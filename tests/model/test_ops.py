@@ -7,6 +7,7 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 import torch
+
 from affsim.model.backbones import ops
 from affsim.model.backbones.ops import farthest_point_sample, gather, interpolate, knn
 

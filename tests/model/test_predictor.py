@@ -10,14 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from affsim.model.baselines import BaselineConfig
-from affsim.model.checkpoint import CheckpointInfo, build_model, save_checkpoint
-from affsim.model.data import normalize_points
-from affsim.model.predictor import MIN_POINTS, AffordancePredictor
 from torch import nn
 
 from affsim.dataset.affordancenet import UP_AXES, from_z_up, to_z_up, up_rotation
 from affsim.importers.placement import y_up_to_z_up
+from affsim.model.baselines import BaselineConfig
+from affsim.model.checkpoint import CheckpointInfo, build_model, save_checkpoint
+from affsim.model.data import normalize_points
+from affsim.model.predictor import MIN_POINTS, AffordancePredictor
 
 
 class _Recorder:

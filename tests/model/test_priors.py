@@ -8,14 +8,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from affsim.model.data import normalize_points as torch_normalize
-from affsim.model.evaluation import evaluate_predictor, predict_items
-from affsim.model.priors import CategoryPrior, WholeObject, chamfer, match_subset, normalize_points
 from model_fixtures import build_tiny_dataset
 
 from affsim import vocab
 from affsim.dataset.affordancenet import from_z_up
 from affsim.dataset.reader import IrasDataset
+from affsim.model.data import normalize_points as torch_normalize
+from affsim.model.evaluation import evaluate_predictor, predict_items
+from affsim.model.priors import CategoryPrior, WholeObject, chamfer, match_subset, normalize_points
 
 
 @pytest.fixture(scope="module")

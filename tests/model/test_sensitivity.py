@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from affsim.model.sensitivity import mask_overlap, question_sensitivity, swap_affordance
 
 # Two items of a 6-point cloud: item 0 asks grasp (region A), whose shape also

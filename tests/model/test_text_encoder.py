@@ -6,6 +6,7 @@ from collections.abc import Iterator
 
 import pytest
 import torch
+
 from affsim.model import text_encoder
 from affsim.model.text_encoder import TextEncoder
 

@@ -9,12 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from model_fixtures import TINY_BACKBONE, TINY_TRAIN, build_tiny_dataset
+from safetensors.torch import load_file
+
 from affsim.model.checkpoint import load_checkpoint, read_info
 from affsim.model.predictor import AffordancePredictor
 from affsim.model.train import run_train
 from affsim.model.train_config import TrainConfig
-from model_fixtures import TINY_BACKBONE, TINY_TRAIN, build_tiny_dataset
-from safetensors.torch import load_file
 
 
 @pytest.fixture(scope="module")
@@ -405,11 +406,10 @@ def test_configs_from_older_checkpoints_keep_their_architecture() -> None:
 
 
 def test_prompts_per_cloud_share_one_cloud_and_match_the_flat_loss(data, tmp_path) -> None:
+    from affsim.dataset.reader import RopsDataset
     from affsim.model.augment import AugmentConfig
     from affsim.model.runtime import LossWeights
     from affsim.model.train import _build, _training_batch
-
-    from affsim.dataset.reader import RopsDataset
 
     cfg = TrainConfig(
         out=str(tmp_path / "g"), stage="rops", data=str(data), prompts_per_cloud=3, **_tiny()
