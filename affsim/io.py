@@ -81,6 +81,24 @@ def write_json(path: str | Path, data: object) -> Path:
     return write_text(path, json.dumps(data, indent=2, sort_keys=False) + "\n")
 
 
+def read_json_object(path: str | Path, fix: str, error: type[Exception] = ValueError) -> dict:
+    """A JSON file that must hold an object, or ``error`` naming the file and ``fix``.
+
+    Args:
+        path: the file (it must exist: a missing file is the caller's clearer error).
+        fix: what the user should do, e.g. "it is damaged ...; rebuild the dataset".
+        error: the exception type raised for a file that is not a JSON object.
+    """
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise error(f"{path} is not valid JSON ({e}): {fix}") from None
+    if not isinstance(doc, dict):
+        raise error(f"{path} must hold a JSON object, got {type(doc).__name__}: {fix}")
+    return doc
+
+
 def remove_stale_temporaries(folder: str | Path) -> list[Path]:
     """Delete the temporary files of atomic writes cut off by a kill, under ``folder``.
 

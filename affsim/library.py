@@ -18,7 +18,6 @@ is refused with the fix, never half understood.  Objects read back exactly
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import re
 import shutil
@@ -30,7 +29,7 @@ import numpy as np
 import trimesh
 
 from affsim import vocab
-from affsim.io import make_temp_dir, write_json
+from affsim.io import make_temp_dir, read_json_object, write_json
 from affsim.objects.labeled import LabeledObject, Part
 from affsim.objects.mass import PartPhysics
 
@@ -92,12 +91,9 @@ def _version_error(where: Path, doc: Any) -> ValueError:
 
 def _read_json(path: Path, what: str) -> dict:
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as err:
+        return read_json_object(path, f"the {what} is damaged; re-import the object")
+    except OSError as err:
         raise ValueError(f"{path}: unreadable {what} ({err}); re-import the object") from None
-    if not isinstance(doc, dict):
-        raise ValueError(f"{path}: the {what} must be a JSON object; re-import the object")
-    return doc
 
 
 def check_library(lib: str | Path) -> Path:

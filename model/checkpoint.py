@@ -32,7 +32,7 @@ from torch import nn
 
 from affsim import vocab
 from affsim.instructions import ANSWER
-from affsim.io import make_temp_dir
+from affsim.io import make_temp_dir, read_json_object
 from affsim.model.state import check_state
 
 FORMAT = "affsim-checkpoint-v1"
@@ -214,14 +214,7 @@ def read_info(path: str | Path) -> CheckpointInfo:
     path = _resolve(path)
     where = path / "config.json"
     damaged = "it is damaged or was not written by affsim; restore it or retrain"
-    try:
-        config = json.loads(where.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise CorruptCheckpointError(f"{where} is not valid JSON ({e}): {damaged}") from None
-    if not isinstance(config, dict):
-        raise CorruptCheckpointError(
-            f"{where} must hold a JSON object, got {type(config).__name__}: {damaged}"
-        )
+    config = read_json_object(where, damaged, CorruptCheckpointError)
     if config.get("format") != FORMAT:
         raise ValueError(f"{path} is not an affsim checkpoint (format {config.get('format')!r})")
     if config.get("affordances") != list(vocab.AFFORDANCES):

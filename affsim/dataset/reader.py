@@ -10,7 +10,6 @@ has one fixed question.
 
 from __future__ import annotations
 
-import json
 from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
@@ -20,6 +19,7 @@ import numpy as np
 from affsim import instructions, vocab
 from affsim.dataset.build import SPLITS
 from affsim.dataset.shard import read_shard
+from affsim.io import read_json_object
 
 MIN_REGION_POINTS = 10  # a view that shows fewer points of a region has no item for it
 
@@ -126,14 +126,7 @@ def load_manifest(root: str | Path) -> dict:
             "or finish an interrupted build by running the same command again"
         )
     damaged = "it is damaged or was not written by affsim; rebuild the dataset"
-    try:
-        manifest = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise ValueError(f"{path} is not valid JSON ({e}): {damaged}") from None
-    if not isinstance(manifest, dict):
-        raise ValueError(
-            f"{path} must hold a JSON object, got {type(manifest).__name__}: {damaged}"
-        )
+    manifest = read_json_object(path, damaged)
     if manifest.get("format") != "affsim-dataset-v1":
         raise ValueError(
             f"{path} is not an affsim dataset manifest (format {manifest.get('format')!r})"
