@@ -88,7 +88,11 @@ def add_train(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, help="run folder (resumed if it holds a checkpoint)")
     p.add_argument("--stage", default="iras", help="rops (3D-ADLLM stage 1) or iras")
     p.add_argument("--model", default="adllm", help="adllm, openad or closed_set")
-    p.add_argument("--init-from", default=None, help="ROPS checkpoint for the adllm IRAS stage")
+    p.add_argument(
+        "--init-from",
+        default=None,
+        help="adllm IRAS: a ROPS checkpoint, or a 3D-ADLLM of the same configuration (warm start)",
+    )
     p.add_argument("--no-rops", action="store_true", help="ablation: IRAS without ROPS")
     p.add_argument(
         "--no-unbalanced", action="store_true", help="ablation: no per-affordance factor"
@@ -141,6 +145,12 @@ def add_train(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--no-prior-init", action="store_true", help="start the mask logits at 0, not the prior"
+    )
+    p.add_argument(
+        "--dense-clouds",
+        type=int,
+        default=0,
+        help="rops/adllm: extra clouds per step that train only the backbone's dense label head",
     )
     p.add_argument("--no-augment", action="store_true", help="no rotation/scale/jitter/density")
     p.add_argument(

@@ -99,6 +99,15 @@ class PointSegmenter(nn.Module):
             self.backbone.eval()
         return self
 
+    def dense_logits(self, xyz: torch.Tensor) -> torch.Tensor:
+        """The dense head's label logits (C, N, 18) of normalised clouds (C, N, 3)."""
+        if self.dense is None:
+            raise ValueError("this segmenter has no dense head (SegmenterConfig.dense_head)")
+        if self.backbone_frozen:
+            with torch.no_grad():
+                return self.dense(self.backbone(xyz))
+        return self.dense(self.backbone(xyz))
+
     def segment(
         self, xyz: torch.Tensor, prompt: torch.Tensor, cloud: torch.Tensor | None = None
     ) -> SegmenterOutput:

@@ -106,6 +106,18 @@ class ModelRuntime:
         total = sum(terms.values())
         return total, {k: float(v.detach()) for k, v in terms.items()}
 
+    def dense_loss(self, points: torch.Tensor, labels: torch.Tensor) -> torch.Tensor:
+        """The dense label loss of clouds that no question is asked of.
+
+        Args:
+            points: (C, N, 3) normalised clouds.
+            labels: (C, N, 18) in [0, 1].
+        """
+        segmenter = getattr(self.model, "segmenter", None)
+        if self.kind not in ("rops", "adllm") or segmenter is None:
+            raise ValueError(f"a {self.kind} model has no dense label head")
+        return dense_label_loss(segmenter.dense_logits(points).float(), labels)
+
     @torch.no_grad()
     def scores(self, xyz: torch.Tensor, texts: list[str]) -> torch.Tensor:
         """Per-point probabilities (B, N) for normalised points (B, N, 3).

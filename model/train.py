@@ -18,7 +18,7 @@ import logging
 import math
 import shutil
 import time
-from dataclasses import dataclass, replace
+from dataclasses import MISSING, dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -152,6 +152,26 @@ def _training_batch(cfg: TrainConfig, train, groups, step: int, augment: Augment
     return epoch, collate(items, cloud)
 
 
+def _dense_batch(
+    cfg: TrainConfig, train, groups, step: int, augment: AugmentConfig
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """The ``dense_clouds`` extra clouds of ``step``: normalised points (C, N, 3)
+    and their labels (C, N, 18).  They come from a stream of their own (seed + 1),
+    subsampled and augmented like the batch's clouds."""
+    rng = np.random.default_rng([cfg.seed, step, 1])
+    n = len(groups) if groups is not None else len(train)
+    _, idx = _batch_indices(n, cfg.dense_clouds, step, cfg.seed + 1)
+    items = []
+    for i in idx:
+        item = train[int(groups[i][0] if groups is not None else i)]
+        sub = subsample_index(item.points, cfg.points, rng, augment.density)
+        if sub is not None:
+            item = take_points(item, sub)
+        items.append(replace(item, points=augment_points(item.points, augment, rng)))
+    batch = collate(items)
+    return batch.points, batch.labels
+
+
 def _schedule(cfg: TrainConfig):
     def factor(step: int) -> float:
         if step < cfg.warmup_steps:
@@ -178,9 +198,20 @@ def _build(cfg: TrainConfig, device: torch.device) -> ModelRuntime:
         )
     if cfg.kind == "adllm" and cfg.init_from:
         info = read_info(cfg.init_from)
+        if info.kind == "adllm":
+            # A warm start: every trained weight of a 3D-ADLLM of this configuration.
+            if _json(info.model_config) != _json(model_config(cfg)):
+                raise ValueError(
+                    f"init_from {cfg.init_from} is a 3D-ADLLM of another configuration "
+                    f"({info.model_config}); this run builds {model_config(cfg)}"
+                )
+            load_weights(model, cfg.init_from)
+            if cfg.freeze_backbone:
+                model.segmenter.freeze_backbone()
+            return ModelRuntime(cfg.kind, model, encoder)
         if info.kind != "rops":
             raise ValueError(
-                f"init_from {cfg.init_from} is a {info.kind} checkpoint, not a ROPS one"
+                f"init_from {cfg.init_from} is a {info.kind} checkpoint, not a ROPS or 3D-ADLLM one"
             )
         from affsim.model.rops import SegmenterConfig
 
@@ -200,6 +231,16 @@ def _build(cfg: TrainConfig, device: torch.device) -> ModelRuntime:
     if cfg.kind == "adllm" and cfg.freeze_backbone:
         model.segmenter.freeze_backbone()
     return ModelRuntime(cfg.kind, model, encoder)
+
+
+def _warm_start(cfg: TrainConfig) -> bool:
+    """Whether the run starts from a trained 3D-ADLLM (whose logit bias is kept)."""
+    return bool(cfg.kind == "adllm" and cfg.init_from and read_info(cfg.init_from).kind == "adllm")
+
+
+def _json(d: dict) -> str:
+    """A config as canonical JSON (lists and tuples alike)."""
+    return json.dumps(d, sort_keys=True)
 
 
 def region_share(dataset, k: int = 512) -> float:
@@ -318,10 +359,13 @@ def _read_log(path: Path, upto: int) -> list[dict]:
 
 def _check_resumable(cfg: TrainConfig, saved: dict) -> None:
     now = cfg.to_dict()
+    # A field newer than the saved run had its default there.
+    defaults = {f.name: f.default for f in fields(TrainConfig) if f.default is not MISSING}
     diff = [
         k
         for k in now
-        if k not in RESUMABLE_CHANGES and json.dumps(now[k]) != json.dumps(saved.get(k))
+        if k not in RESUMABLE_CHANGES
+        and json.dumps(now[k]) != json.dumps(saved.get(k, defaults.get(k)))
     ]
     if diff:
         raise ValueError(
@@ -394,7 +438,7 @@ def run_train(
         dense=cfg.dense_weight,
         mask_kind=cfg.mask_loss,
     )
-    if cfg.prior_init:
+    if cfg.prior_init and not _warm_start(cfg):
         _set_prior(runtime, region_share(train))
     groups = _param_groups(runtime, cfg)
     params = [p for g in groups for p in g["params"]]
@@ -452,6 +496,11 @@ def run_train(
         runtime.model.train()
         torch.manual_seed(cfg.seed * 1_000_003 + step)
         loss, terms = runtime.losses(batch, weights, loss_w)
+        if cfg.dense_clouds:
+            points, labels = _dense_batch(cfg, train, groups, step, augment)
+            extra = cfg.dense_weight * runtime.dense_loss(points.to(device), labels.to(device))
+            loss = loss + extra
+            terms["dense_extra"] = float(extra.detach())
         opt.zero_grad(set_to_none=True)
         loss.backward()
         grad_norm = float(torch.nn.utils.clip_grad_norm_(params, cfg.grad_clip))

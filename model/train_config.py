@@ -20,7 +20,9 @@ class TrainConfig:
     out: str  # run folder: checkpoint/, metrics.jsonl, plots
     stage: str = "iras"  # "rops" (3D-ADLLM stage 1) or "iras"
     model: str = "adllm"  # "adllm", "openad" or "closed_set" (IRAS stage)
-    init_from: str | None = None  # ROPS checkpoint for the adllm IRAS stage
+    # adllm IRAS: a ROPS checkpoint (the segmenter starts from it), or a trained
+    # 3D-ADLLM of the same configuration (every trained weight: a warm start)
+    init_from: str | None = None
     no_rops: bool = False  # ablation: IRAS from scratch (init_from must then be None)
     steps: int = 2000  # optimiser steps
     batch_size: int = 8  # items per step; clouds per step when prompts_per_cloud > 1
@@ -42,6 +44,11 @@ class TrainConfig:
     text_weight: float = 1.0  # weight of the answer cross-entropy
     affordance_weight: float = 0.5  # adllm: the <AFF> affordance classifier's CE (0: no head)
     dense_weight: float = 1.0  # rops/adllm: the dense label head's BCE + Dice (0: no head)
+    # rops/adllm: extra clouds per step that train only the point backbone and
+    # its dense label head (no LLM, no decoder): the segmenter was underfit
+    # (train and test IoU alike) while an IRAS step spends 55% of its time in
+    # the LLM, so these buy backbone supervision at a fraction of a full item.
+    dense_clouds: int = 0
     label_route: bool = True  # adllm: weigh the dense label maps by the affordance head
     llm_lr_scale: float = 1.0  # adllm: lr factor of LoRA and the <AFF> rows
     backbone_lr_scale: float = 1.0  # adllm: lr factor of the ROPS-initialised point backbone
@@ -100,6 +107,14 @@ class TrainConfig:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.dense_weight < 0:
             raise ValueError(f"dense_weight must be >= 0, got {self.dense_weight}")
+        if self.dense_clouds < 0:
+            raise ValueError(f"dense_clouds must be >= 0, got {self.dense_clouds}")
+        if self.dense_clouds and (self.dense_weight <= 0 or self.kind not in ("rops", "adllm")):
+            raise ValueError(
+                "dense_clouds trains the dense label head of ROPS and 3D-ADLLM: it needs "
+                f"dense_weight > 0 and model adllm (got dense_weight {self.dense_weight}, "
+                f"model {self.model!r})"
+            )
         if self.label_route and (self.affordance_weight <= 0 or self.dense_weight <= 0):
             raise ValueError(
                 "label_route needs affordance_weight > 0 and dense_weight > 0 "

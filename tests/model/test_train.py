@@ -77,8 +77,10 @@ def _built(cfg: TrainConfig):
 
 
 def test_init_from_a_wrong_checkpoint_is_refused(runs, tmp_path) -> None:
-    cfg = TrainConfig(out=str(tmp_path / "x"), init_from=str(runs["iras"]), **runs["base"])
-    with pytest.raises(ValueError, match="not a ROPS one"):
+    # a 3D-ADLLM of another configuration cannot warm-start this one
+    other = {**runs["base"], "point_groups": 4}
+    cfg = TrainConfig(out=str(tmp_path / "x"), init_from=str(runs["iras"]), **other)
+    with pytest.raises(ValueError, match="3D-ADLLM of another configuration"):
         _built(cfg)
     with pytest.raises(ValueError, match="starts from a ROPS checkpoint"):
         TrainConfig(data="d", out="o")

@@ -1,0 +1,113 @@
+"""Training options that buy segmenter supervision: extra dense-label clouds per
+step, and a warm start from a trained 3D-ADLLM."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import torch
+from model_fixtures import TINY_BACKBONE, TINY_TRAIN, build_tiny_dataset
+from safetensors.torch import load_file
+
+from affsim.model.train import _build, run_train
+from affsim.model.train_config import TrainConfig
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory) -> Path:
+    return build_tiny_dataset(tmp_path_factory.mktemp("extra_ds"))
+
+
+@pytest.fixture(scope="module")
+def base(data: Path) -> dict:
+    return dict(
+        TINY_TRAIN,
+        data=str(data),
+        steps=3,
+        eval_every=0,
+        save_every=3,
+        backbone_overrides=TINY_BACKBONE,
+    )
+
+
+@pytest.fixture(scope="module")
+def rops(base: dict, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("extra_rops") / "rops"
+    return run_train(TrainConfig(out=str(out), stage="rops", **base), progress=False).checkpoint
+
+
+def _weights(ckpt: Path) -> dict[str, torch.Tensor]:
+    return load_file(str(ckpt / "model.safetensors"))
+
+
+def _rows(ckpt: Path) -> list[dict]:
+    lines = (ckpt.parent / "metrics.jsonl").read_text().splitlines()
+    return [json.loads(x) for x in lines if '"loss"' in x]
+
+
+def test_dense_clouds_train_the_backbone_deterministically(base, rops, tmp_path) -> None:
+    cfg = {**base, "init_from": str(rops), "freeze_backbone": False}
+    plain = run_train(TrainConfig(out=str(tmp_path / "p"), **cfg), progress=False).checkpoint
+    runs = [
+        run_train(
+            TrainConfig(out=str(tmp_path / f"d{i}"), dense_clouds=3, **cfg), progress=False
+        ).checkpoint
+        for i in range(2)
+    ]
+    a, b, p = _weights(runs[0]), _weights(runs[1]), _weights(plain)
+    assert all(torch.equal(a[k], b[k]) for k in a), "the same seed must give the same weights"
+    backbone = [k for k in a if k.startswith("segmenter.backbone.") and a[k].is_floating_point()]
+    # the extra clouds reach the backbone: its weights differ from a run without them
+    assert any(not torch.equal(a[k], p[k]) for k in backbone)
+    rows = _rows(runs[0])
+    assert rows and all(r["dense_extra"] > 0 for r in rows)
+    assert all("dense_extra" not in r for r in _rows(plain))
+
+
+def test_dense_clouds_resume_exactly(base, rops, tmp_path) -> None:
+    cfg = TrainConfig(out=str(tmp_path / "r"), init_from=str(rops), dense_clouds=2, **base)
+    whole = run_train(
+        TrainConfig(**{**cfg.to_dict(), "out": str(tmp_path / "w")}), progress=False
+    ).checkpoint
+    run_train(cfg, progress=False, stop_after=1)
+    resumed = run_train(cfg, progress=False).checkpoint
+    a, b = _weights(whole), _weights(resumed)
+    assert all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_dense_clouds_need_a_dense_head() -> None:
+    with pytest.raises(ValueError, match="dense_clouds trains the dense label head"):
+        TrainConfig(data="d", out="o", model="openad", dense_clouds=4)
+    with pytest.raises(ValueError, match="dense_clouds trains the dense label head"):
+        TrainConfig(
+            data="d", out="o", no_rops=True, dense_weight=0.0, label_route=False, dense_clouds=4
+        )
+    with pytest.raises(ValueError, match="dense_clouds must be >= 0"):
+        TrainConfig(data="d", out="o", no_rops=True, dense_clouds=-1)
+
+
+def test_warm_start_holds_every_trained_weight(base, rops, tmp_path) -> None:
+    first = run_train(
+        TrainConfig(out=str(tmp_path / "a"), init_from=str(rops), **base), progress=False
+    ).checkpoint
+    warm = TrainConfig(out=str(tmp_path / "b"), init_from=str(first), **base)
+    model = _build(warm, torch.device("cpu")).model
+    state = model.trainable_state_dict()
+    saved = _weights(first)
+    assert saved.keys() == state.keys()
+    assert all(torch.equal(state[k], saved[k]) for k in saved)
+    # and training on from it moves the weights, keeping the learned logit bias
+    after = _weights(run_train(warm, progress=False).checkpoint)
+    assert any(not torch.equal(after[k], saved[k]) for k in saved)
+
+
+def test_a_checkpoint_of_another_kind_is_refused(base, tmp_path) -> None:
+    one = {**base, "steps": 1, "save_every": 1, "backbone": "point_transformer"}
+    openad = run_train(
+        TrainConfig(out=str(tmp_path / "o"), model="openad", **one), progress=False
+    ).checkpoint
+    cfg = TrainConfig(out=str(tmp_path / "x"), init_from=str(openad), **base)
+    with pytest.raises(ValueError, match="not a ROPS or 3D-ADLLM one"):
+        _build(cfg, torch.device("cpu"))
