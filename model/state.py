@@ -29,6 +29,11 @@ def load_parts_state_dict(
         mod.load_state_dict({k[len(prefix) :]: v for k, v in state.items() if k.startswith(prefix)})
 
 
+class StateMismatchError(KeyError, ValueError):
+    """A state dict's keys differ from the model's (a KeyError, and a ValueError
+    like every other bad-checkpoint error)."""
+
+
 def check_state(
     expected: Mapping[str, torch.Tensor],
     state: Mapping[str, torch.Tensor],
@@ -38,13 +43,13 @@ def check_state(
     """Raise unless ``state`` has exactly the keys and shapes of ``expected``.
 
     Raises:
-        KeyError: naming the missing and the unexpected keys.
+        StateMismatchError: naming the missing and the unexpected keys.
         ValueError: on a shape mismatch, naming the key and both shapes.
     """
     missing = sorted(set(expected) - set(state))
     unexpected = sorted(set(state) - set(expected))
     if missing or unexpected:
-        raise KeyError(
+        raise StateMismatchError(
             f"{what} does not match the model: {len(missing)} missing keys {missing[:5]}, "
             f"{len(unexpected)} unexpected keys {unexpected[:5]}; was it written for another "
             "model kind or configuration?"
@@ -52,5 +57,6 @@ def check_state(
     for k, v in state.items():
         if tuple(v.shape) != tuple(expected[k].shape):
             raise ValueError(
-                f"{what}: {k} has shape {tuple(v.shape)}, the model expects {tuple(expected[k].shape)}"
+                f"{what}: shape mismatches: {k} has shape {tuple(v.shape)}, the model "
+                f"expects {tuple(expected[k].shape)}"
             )
