@@ -309,7 +309,7 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
             object_position=np.array([xy[0], xy[1], 0.0]),
             object_yaw=yaw,
         )
-        return _copy_obs(obs), info
+        return copy_obs(obs), info
 
     def _episode_info(self) -> dict[str, Any]:
         ep = self._episode
@@ -339,7 +339,7 @@ class AffordanceEnv(gym.Env[dict, np.ndarray]):
         info = self._episode_info()
         info.update(outcome)
         reward = float(outcome["success"])
-        return _copy_obs(ep.obs), reward, True, False, info
+        return copy_obs(ep.obs), reward, True, False, info
 
     def _execute(self, action: np.ndarray, ep: _Episode) -> dict[str, Any]:
         """Run the primitive; returns the step info (with ``success`` and ``terms``)."""
@@ -458,5 +458,11 @@ def _option_name(option: str, value: object, valid: tuple[str, ...], category: s
     return name
 
 
-def _copy_obs(obs: dict[str, Any]) -> dict[str, Any]:
+def copy_obs(obs: Mapping[str, Any]) -> dict[str, Any]:
+    """A copy of an observation dict that shares no array with ``obs``.
+
+    Each ``np.ndarray`` value is copied; other values (the instruction string)
+    are immutable and kept.  Envs return these so that a caller writing into an
+    observation cannot change the env's own (an episode's cached cloud).
+    """
     return {k: v.copy() if isinstance(v, np.ndarray) else v for k, v in obs.items()}

@@ -17,19 +17,12 @@ from affsim import vocab
 from affsim.checks import check_bool, check_float
 from affsim.envs import render as draw
 from affsim.envs.actions import DOWN, check_action
-from affsim.envs.base import POINT_BOUND, AffordanceEnv, _copy_obs
+from affsim.envs.base import POINT_BOUND, AffordanceEnv, copy_obs
 from affsim.envs.config import EnvConfig
 from affsim.envs.predictor import Predictor, check_scores
 from affsim.sim.grasp_pose import GripperSpec, pose_from_approach_yaw
 from affsim.sim.gripper import mat_to_quat
-from affsim.sim.primitives import (
-    GraspConfig,
-    GraspResult,
-    _check_blowup,
-    _set_hand,
-    _touches_table,
-    finger_contacts,
-)
+from affsim.sim.primitives import GraspConfig, GraspResult
 from affsim.sim.scene import Scene
 from affsim.sim.scoring import GraspScore, score_grasp
 
@@ -134,23 +127,21 @@ def grasp_state(
 ) -> tuple[GraspResult, GraspScore]:
     """Grasp-v0's success predicate on the current state (before the hold time).
 
-    The state is read as the :class:`GraspResult` of a grasp whose contacts are
-    the finger contacts now, and scored by :func:`affsim.sim.scoring.score_grasp`:
-    lifted (centre of mass up >= ``min_lift`` from rest, off the table) and held
-    (both fingers on the object), with every finger contact on a part carrying
-    ``affordance``.
+    The state is read (:meth:`affsim.sim.scene.Scene.grasp_outcome`, the predicate
+    :func:`affsim.sim.primitives.grasp` ends with) as the :class:`GraspResult` of a
+    grasp whose contacts are the finger contacts now, and scored by
+    :func:`affsim.sim.scoring.score_grasp`: lifted (centre of mass up >= ``min_lift``
+    from rest, off the table) and held (both fingers on the object), with every
+    finger contact on a part carrying ``affordance``.
     """
-    contacts = finger_contacts(scene)
-    rise = float(scene.data.xipos[scene.object_body][2] - rest_com_z)
-    lifted = rise >= min_lift and not _touches_table(scene)
-    held = {c.finger for c in contacts} == {0, 1}
+    out = scene.grasp_outcome(rest_com_z, min_lift)
     result = GraspResult(
-        success=bool(lifted and held),
-        lifted=bool(lifted),
-        held=bool(held),
-        lift_height=rise,
-        contacts=contacts,
-        final_contacts=contacts,
+        success=bool(out.success),
+        lifted=out.lifted,
+        held=out.held,
+        lift_height=out.lift_height,
+        contacts=out.contacts,
+        final_contacts=out.contacts,
         trajectory={},
     )
     return result, score_grasp(result, affordance)
@@ -364,12 +355,9 @@ class GraspControlEnv(AffordanceEnv):
         low = np.array([ws.low[0], ws.low[1], g.fingertip_z + 0.002])
         high = np.array([ws.high[0], ws.high[1], start[2] + cfg.lift_target])
         start = np.clip(start, low, high)
-        d = scene.data
         opening = self.max_opening
-        d.ctrl[scene.actuators] = opening / 2
-        d.qpos[scene.finger_qpos] = opening / 2
-        _set_hand(scene, start, hand_quat(self._q0, yaw), teleport=True)
-        mujoco.mj_forward(scene.model, d)
+        scene.reset_hand(start, hand_quat(self._q0, yaw), opening)
+        mujoco.mj_forward(scene.model, scene.data)
         aff = ep.affordance
         entry = ep.entry
         region = entry.xyz[entry.labels[:, vocab.AFFORDANCE_INDEX[aff]]]
@@ -379,7 +367,7 @@ class GraspControlEnv(AffordanceEnv):
             opening=opening,
             low=low,
             high=high,
-            rest_com_z=float(d.xipos[scene.object_body][2]),
+            rest_com_z=float(scene.object_frame.xipos[2]),
             region_tree=cKDTree(region) if len(region) else None,
             static=static,
         )
@@ -390,13 +378,13 @@ class GraspControlEnv(AffordanceEnv):
         c = self._control
         assert c is not None and self._episode is not None
         scene = self._episode.entry.scene
-        d = scene.data
-        rot = d.xmat[scene.hand_body].reshape(3, 3)
-        gap = float(d.qpos[scene.finger_qpos].sum())
-        obs = _copy_obs(c.static)
+        hand = scene.hand_frame
+        rot = hand.xmat.reshape(3, 3)
+        gap = scene.finger_gap()
+        obs = copy_obs(c.static)
         # nan_to_num: after a blow-up the state may hold NaN; the episode ends, the
         # observation still lies in its space.
-        obs["gripper_position"] = _box(d.xpos[scene.hand_body], POINT_BOUND)
+        obs["gripper_position"] = _box(hand.xpos, POINT_BOUND)
         obs["gripper_approach"] = _box(rot[:, 2], 1.0)
         obs["gripper_closing_axis"] = _box(rot[:, 1], 1.0)
         obs["gripper_opening"] = np.clip(
@@ -415,7 +403,7 @@ class GraspControlEnv(AffordanceEnv):
         cfg = self.control
         scene = ep.entry.scene
         m, d = scene.model, scene.data
-        hand = d.xpos[scene.hand_body].copy()
+        hand = scene.hand_frame.xpos.copy()
         target = np.clip(c.target + cfg.max_translation * a[:3], c.low, c.high)
         lead = target - hand
         n = float(np.linalg.norm(lead))
@@ -432,13 +420,12 @@ class GraspControlEnv(AffordanceEnv):
         else:
             opening = u_open * self.max_opening
             half = opening / 2
-        d.ctrl[scene.actuators] = half
+        scene.set_fingers(half)
         p0, y0 = c.target, c.yaw
         k = self.n_substeps
         for i in range(1, k + 1):
             u = i / k
-            d.mocap_pos[scene.hand_mocap] = p0 + u * (target - p0)
-            d.mocap_quat[scene.hand_mocap] = hand_quat(self._q0, y0 + u * (yaw - y0))
+            scene.set_hand_pose(p0 + u * (target - p0), hand_quat(self._q0, y0 + u * (yaw - y0)))
             mujoco.mj_step(m, d)
         # mj_step leaves positions and contacts of the state before its last integration;
         # recompute them for the state itself (as an unpickled scene has them), so that
@@ -446,7 +433,7 @@ class GraspControlEnv(AffordanceEnv):
         mujoco.mj_forward(m, d)
         # Wrapped after interpolating, so a turn across +-pi is interpolated the short way.
         c.target, c.yaw, c.opening = target, float(np.angle(np.exp(1j * yaw))), opening
-        blowup = _check_blowup(scene)
+        blowup = scene.blowup()
         result, score = grasp_state(scene, ep.affordance, c.rest_com_z, cfg.min_lift)
         c.held_steps = c.held_steps + 1 if score.success and not blowup else 0
         success = c.held_steps >= max(1, self._hold_steps)

@@ -9,8 +9,9 @@ lift (headphones hanging from the band) is lifted further, in steps.
 ``touch`` sweeps the probe's sphere tip along a ray until its first contact
 with the object or the table, and refuses strokes that start where no probe
 could be (below the table top, inside the object, or shut inside one of its
-cavities).  Both watch for a physics blow-up (NaN, exploding velocity, deep
-penetration) and report it in the result rather than raising.
+cavities).  Both watch for a physics blow-up (:meth:`Scene.blowup`: NaN,
+exploding velocity, deep penetration, or MuJoCo's own instability warnings)
+and report it in the result rather than raising.
 """
 
 from __future__ import annotations
@@ -24,10 +25,8 @@ import numpy as np
 from affsim.checks import check_float
 from affsim.sim.grasp_pose import GraspPose
 from affsim.sim.gripper import mat_to_quat
-from affsim.sim.scene import Scene
+from affsim.sim.scene import Contact, GraspOutcome, Scene
 
-MAX_SPEED = 50.0  # m/s or rad/s: any dof faster than this is a blow-up
-MAX_PENETRATION = 0.015  # m: a contact deeper than this is a blow-up
 # Why a touch stroke may not start where it does (TouchResult.start_blocked).
 BELOW_TABLE = "below_table"  # the tip starts below the table top (or in it)
 INSIDE_OBJECT = "inside_object"  # the tip starts overlapping the object's geometry
@@ -60,24 +59,6 @@ class GraspConfig:
 
 
 @dataclass(frozen=True, eq=False)
-class Contact:
-    """One finger-object (or probe-object) contact.
-
-    Attributes:
-        position: (3,) world frame.
-        part: part id in the object, ``part_name`` its name.
-        affordances: the part's affordances (vocab order).
-        finger: 0 or 1 for the two fingers (-1 for the probe).
-    """
-
-    position: np.ndarray
-    part: int
-    part_name: str
-    affordances: tuple[str, ...]
-    finger: int
-
-
-@dataclass(frozen=True, eq=False)
 class GraspResult:
     """Outcome of a grasp.
 
@@ -91,7 +72,7 @@ class GraspResult:
         final_contacts: finger-object contacts at the end.
         trajectory: {"time", "tcp", "object_pos" (centre of mass),
             "object_quat"} arrays sampled during the run.
-        blowup: "" or what went wrong ("nan", "velocity", "penetration").
+        blowup: "" or what went wrong (one of :data:`affsim.sim.scene.BLOWUPS`).
         phase: the last phase reached.
     """
 
@@ -115,7 +96,7 @@ class TouchResult:
         contact: the first object contact (None if none).
         hit_table: the probe hit the table first.
         distance: distance travelled from the start to the contact (m).
-        blowup: "" or what went wrong.
+        blowup: "" or what went wrong (one of :data:`affsim.sim.scene.BLOWUPS`).
         start_blocked: "" if the stroke started in free space above the
             table, else why not (one of :data:`START_BLOCKED`); such a stroke
             touches nothing that counts.
@@ -129,56 +110,9 @@ class TouchResult:
     start_blocked: str = ""
 
 
-def _check_blowup(scene: Scene) -> str:
-    d = scene.data
-    if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
-        return "nan"
-    if np.abs(d.qvel).max(initial=0.0) > MAX_SPEED:
-        return "velocity"
-    if d.ncon and d.contact.dist[: d.ncon].min() < -MAX_PENETRATION:
-        return "penetration"
-    return ""
-
-
-def _touches_table(scene: Scene) -> bool:
-    d = scene.data
-    for i in range(d.ncon):
-        c = d.contact[i]
-        pair = (int(c.geom1), int(c.geom2))
-        if scene.table_geom in pair and max(scene.geom_part[g] for g in pair) >= 0:
-            return True
-    return False
-
-
 def finger_contacts(scene: Scene) -> tuple[Contact, ...]:
-    """Contacts between either finger and the object, now."""
-    m, d = scene.model, scene.data
-    out = []
-    names = scene.obj.part_names
-    for i in range(d.ncon):
-        c = d.contact[i]
-        g1, g2 = int(c.geom1), int(c.geom2)
-        for obj_g, other in ((g1, g2), (g2, g1)):
-            part = scene.geom_part[obj_g]
-            if part < 0:
-                continue
-            body = m.geom_bodyid[other]
-            if body in scene.finger_bodies:
-                finger = int(np.flatnonzero(scene.finger_bodies == body)[0])
-                p = scene.obj.parts[part]
-                affs = tuple(sorted(p.affordances))
-                out.append(Contact(c.pos.copy(), int(part), names[part], affs, finger))
-    return tuple(out)
-
-
-def _set_hand(scene: Scene, pos: np.ndarray, quat: np.ndarray, *, teleport: bool) -> None:
-    d = scene.data
-    d.mocap_pos[scene.hand_mocap] = pos
-    d.mocap_quat[scene.hand_mocap] = quat
-    if teleport:
-        d.qpos[scene.hand_qpos : scene.hand_qpos + 3] = pos
-        d.qpos[scene.hand_qpos + 3 : scene.hand_qpos + 7] = quat
-        d.qvel[scene.hand_dof : scene.hand_dof + 6] = 0
+    """Contacts between either finger and the object, now (:meth:`Scene.finger_contacts`)."""
+    return scene.finger_contacts()
 
 
 class _Runner:
@@ -195,17 +129,17 @@ class _Runner:
         s = self.scene
         for k in range(n):
             if mocap_path is not None:
-                s.data.mocap_pos[s.hand_mocap] = mocap_path((k + 1) / n)
+                s.set_hand_pose(mocap_path((k + 1) / n))
             if ctrl_path is not None:
-                s.data.ctrl[s.actuators] = ctrl_path((k + 1) / n)
+                s.set_fingers(ctrl_path((k + 1) / n))
             mujoco.mj_step(s.model, s.data)
             self.steps += 1
             if self.steps % self.every == 0:
                 self.log["time"].append(float(s.data.time))
-                self.log["tcp"].append(s.data.xpos[s.hand_body].copy())
-                self.log["object_pos"].append(s.data.xipos[s.object_body].copy())
-                self.log["object_quat"].append(s.data.xquat[s.object_body].copy())
-                self.blowup = _check_blowup(s)
+                self.log["tcp"].append(s.hand_frame.xpos.copy())
+                self.log["object_pos"].append(s.object_frame.xipos.copy())
+                self.log["object_quat"].append(s.object_frame.xquat.copy())
+                self.blowup = s.blowup()
                 if self.blowup:
                     return False
                 if self.on_sample is not None:
@@ -240,12 +174,11 @@ def grasp(
     quat = mat_to_quat(pose.rotation)
     target = np.asarray(pose.position, dtype=float)
     pre = target - cfg.pregrasp_distance * pose.approach
-    half = float(np.clip(pose.width, 0.0, scene.cfg.gripper.max_opening)) / 2
-    d.ctrl[scene.actuators] = half
-    d.qpos[scene.finger_qpos] = half
-    _set_hand(scene, pre, quat, teleport=True)
+    opening = float(np.clip(pose.width, 0.0, scene.cfg.gripper.max_opening))
+    half = opening / 2
+    scene.reset_hand(pre, quat, opening)
     mujoco.mj_forward(m, d)
-    com0 = d.xipos[scene.object_body].copy()
+    com0 = scene.object_com()
     run = _Runner(scene, cfg.record_every, on_sample)
     phase = "approach"
     ok = run.run(steps(cfg.approach_time), lambda u: pre + u * (target - pre))
@@ -257,13 +190,13 @@ def grasp(
         # slamming a light object out of the grasp at the force limit.
         squeeze = scene.cfg.dynamics.squeeze_target
         ok = run.run(steps(cfg.close_time), ctrl_path=lambda u: half + (squeeze - half) * u)
-        contacts = finger_contacts(scene)
+        contacts = scene.finger_contacts()
     top = target + np.array([0.0, 0.0, cfg.lift_height])
     if ok:
         phase = "lift"
         ok = run.run(steps(cfg.lift_time), _smooth_path(target, top))
     while ok and top[2] - target[2] + cfg.lift_step <= cfg.max_lift_height + 1e-9:
-        if not _touches_table(scene) or {c.finger for c in finger_contacts(scene)} != {0, 1}:
+        if not scene.touches_table() or {c.finger for c in scene.finger_contacts()} != {0, 1}:
             break
         higher = top + np.array([0.0, 0.0, cfg.lift_step])
         ok = run.run(steps(cfg.lift_step_time), _smooth_path(top, higher))
@@ -278,18 +211,19 @@ def grasp(
             steps(cfg.shake_time),
             lambda u: top + cfg.shake_amplitude * np.sin(6 * np.pi * u) * axis,
         )
-    final = finger_contacts(scene) if ok else ()
-    rise = float(d.xipos[scene.object_body][2] - com0[2]) if ok else 0.0
-    fingers = {c.finger for c in final}
-    lifted = rise >= cfg.min_lift and not _touches_table(scene)
-    held = fingers == {0, 1}
+    if ok:
+        out = scene.grasp_outcome(com0[2], cfg.min_lift)
+    else:
+        # Blown up: nothing counts as held or risen.
+        lifted = 0.0 >= cfg.min_lift and not scene.touches_table()
+        out = GraspOutcome(bool(lifted), False, 0.0, ())
     return GraspResult(
-        success=bool(ok and lifted and held),
-        lifted=bool(lifted),
-        held=bool(held),
-        lift_height=rise,
+        success=bool(ok and out.success),
+        lifted=out.lifted,
+        held=out.held,
+        lift_height=out.lift_height,
         contacts=contacts,
-        final_contacts=final,
+        final_contacts=out.contacts,
         trajectory=run.trajectory(),
         blowup=run.blowup,
         phase=phase,
@@ -329,10 +263,10 @@ def touch(
     radius = float(m.geom_size[scene.probe_tip][0])
     scene.park_tools()
     # Orient the probe so its shaft trails behind the tip.
-    d.mocap_quat[scene.probe_mocap] = mat_to_quat(_frame_z(u))
+    scene.set_probe_pose(quat=mat_to_quat(_frame_z(u)))
 
     def contact_at(s: float):
-        d.mocap_pos[scene.probe_mocap] = p0 + s * u
+        scene.set_probe_pose(p0 + s * u)
         mujoco.mj_forward(m, d)
         for i in range(d.ncon):
             c = d.contact[i]
@@ -367,7 +301,7 @@ def touch(
                 lo = mid
             else:
                 hi, found = mid, hit
-    blowup = _check_blowup(scene) if hi is not None else ""
+    blowup = scene.blowup() if hi is not None else ""
     scene.park_tools()
     part = int(scene.geom_part[found[0]]) if found is not None else -1
     if not blocked and hi == 0.0 and part >= 0:

@@ -120,7 +120,7 @@ def test_scene_pickles_with_its_state(mug_scene: Scene) -> None:
 def test_blowup_is_reported_not_raised() -> None:
     scene = Scene(two_part_box())
     scene.place_object(np.zeros(3), 0.0)
-    scene.data.qvel[scene.object_dof : scene.object_dof + 3] = [0, 0, 1e6]
+    scene.object_joint.qvel[:3] = [0, 0, 1e6]
     res = grasp(
         scene,
         GraspPose(np.array([0.0, 0.0, 0.03]), hand_rotation([0, 0, -1], [0, 1, 0]), 0.06),
