@@ -214,7 +214,8 @@ def grasp(
     if ok:
         out = scene.grasp_outcome(com0[2], cfg.min_lift)
     else:
-        # Blown up: nothing counts as held or risen.
+        # Blown up: no contacts and no rise count (only a min_lift <= 0 still
+        # calls an object off the table lifted).
         lifted = 0.0 >= cfg.min_lift and not scene.touches_table()
         out = GraspOutcome(bool(lifted), False, 0.0, ())
     return GraspResult(
