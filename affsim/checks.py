@@ -1,11 +1,17 @@
-"""Checks of configuration values, shared by the configs of affsim and envs.
+"""Checks of configuration values and of arrays, shared by affsim, envs and model.
 
-Each check returns the value in its plain Python type, or raises an error
+Values (the configs of affsim and envs): each check returns the value in its plain Python type, or raises an error
 that names the field, quotes the value and says what is accepted: a
 ``TypeError`` for the wrong kind of value (a string or a bool for a number, a
 float for a count), a ``ValueError`` for a value out of range or not finite.
 A bool is refused as a number (``True`` is an ``int`` in Python, never a
 meaningful count or distance here), and a number as a bool.
+
+Arrays: :func:`check_cloud` (an (N, 3) point cloud) and :func:`check_scores`
+(per-point scores in [0, 1], whoever made them: a predictor's output, a
+planner's input, a metric's prediction) return a checked copy or raise a
+``ValueError`` naming the array.  Pure numpy: envs and model import this
+without scipy or mujoco.
 """
 
 from __future__ import annotations
@@ -67,3 +73,77 @@ def check_bool(name: str, value: object) -> bool:
     if not isinstance(value, (bool, np.bool_)):
         raise TypeError(f"{name} must be true or false, got {value!r} ({type(value).__name__})")
     return bool(value)
+
+
+def check_cloud(points: object, name: str = "points") -> np.ndarray:
+    """(N, 3) float64 copy of ``points``; ``ValueError`` if empty, misshaped or not finite."""
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"{name} must have shape (N, 3), got {p.shape}")
+    if len(p) == 0:
+        raise ValueError(f"{name} is an empty point cloud (0 points)")
+    bad = ~np.isfinite(p).all(axis=1)
+    if bad.any():
+        rows = np.flatnonzero(bad)
+        raise ValueError(
+            f"{name} contain NaN or inf in {len(rows)} rows (first: {rows[:5].tolist()})"
+        )
+    return p
+
+
+def check_scores(
+    scores: object,
+    shape: tuple[int, ...] | None = None,
+    *,
+    name: str = "scores",
+    source: str | None = None,
+    dtype: type = np.float64,
+    bools: bool = True,
+    integers: bool = False,
+    tolerance: float = 0.0,
+) -> np.ndarray:
+    """Per-point scores in [0, 1] as a new ``dtype`` array; a clear ``ValueError`` otherwise.
+
+    The one check of region scores, whoever made them: a predictor's output,
+    a planner's input, a metric's prediction or soft ground truth.
+
+    Args:
+        scores: the values (an array or anything ``np.asarray`` reads).
+        shape: the shape they must have (``(N,)`` for one cloud of N points,
+            ``(B, N)`` for a batch); ``None``: any.
+        name: what the values are, for the messages ("scores", "soft gt").
+        source: who returned them ("predictor", "MyModel.predict_batch"): the
+            messages then say "{source} returned shape ..." and "{source} scores ...".
+        dtype: the returned dtype; values are checked after the cast.
+        bools: accept a boolean mask.
+        integers: accept integers (a 0/1 mask); else only floats (and bools).
+        tolerance: values up to this far outside [0, 1] are clipped into it
+            rather than refused (rounding in a caller's arithmetic).
+
+    Raises:
+        ValueError: a wrong shape, a dtype that is not a number, NaN or inf,
+            or a value outside [0, 1] (the message quotes the range).
+    """
+    subject = f"{source} scores" if source else name
+    s = np.asarray(scores)
+    if shape is not None and s.shape != tuple(shape):
+        if source:
+            raise ValueError(f"{source} returned shape {s.shape}, expected {tuple(shape)}")
+        raise ValueError(f"{name} must have shape {tuple(shape)}, got {s.shape}")
+    ok = np.issubdtype(s.dtype, np.floating) or (bools and s.dtype == np.bool_)
+    if not ok and not (integers and np.issubdtype(s.dtype, np.integer)):
+        raise ValueError(f"{subject} must be floats in [0, 1], got dtype {s.dtype}")
+    s = s.astype(dtype)
+    if s.size:
+        finite = s[np.isfinite(s)]
+        lo, hi = (finite.min(), finite.max()) if finite.size else (np.nan, np.nan)
+        if finite.size < s.size or lo < -tolerance or hi > 1.0 + tolerance:
+            bad = s.size - finite.size
+            got = f"range [{lo}, {hi}]" if finite.size else "no finite value"
+            raise ValueError(
+                f"{subject} must be finite and in [0, 1], got {got}"
+                + (f" and {bad} NaN or inf values" if bad else "")
+            )
+        if tolerance:
+            np.clip(s, 0.0, 1.0, out=s)
+    return s

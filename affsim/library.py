@@ -18,9 +18,7 @@ is refused with the fix, never half understood.  Objects read back exactly
 from __future__ import annotations
 
 import hashlib
-import os
 import re
-import shutil
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,7 +27,7 @@ import numpy as np
 import trimesh
 
 from affsim import vocab
-from affsim.io import make_temp_dir, read_json_object, write_json
+from affsim.io import atomic_dir, read_json_object, write_json
 from affsim.objects.labeled import LabeledObject, Part
 from affsim.objects.mass import PartPhysics
 
@@ -211,24 +209,10 @@ def write_object(
             f"{lib} already holds an object {object_id!r}; pass --replace (replace=True) to "
             "overwrite it, or give another --id"
         )
-    tmp = make_temp_dir(lib, prefix=f".{object_id}.", suffix=".tmp")
-    old = None
-    try:
+    with atomic_dir(target) as tmp:
         np.savez(tmp / ARRAYS_FILE, **_arrays(obj))
         sha = hashlib.sha256((tmp / ARRAYS_FILE).read_bytes()).hexdigest()
         write_json(tmp / OBJECT_FILE, _manifest(obj, object_id, sha))
-        if target.exists():
-            old = make_temp_dir(lib, prefix=f".{object_id}.", suffix=".old")
-            os.rename(target, old / object_id)
-        os.rename(tmp, target)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        if old is not None and (old / object_id).exists() and not target.exists():
-            os.rename(old / object_id, target)  # put the previous object back
-        raise
-    finally:
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
     return target
 
 

@@ -1,30 +1,14 @@
 """Point-cloud operations shared by datasets and sensors (pure numpy).
 
 Points are (n, 3) arrays; every function that draws randomness takes an
-explicit ``np.random.Generator``.
+explicit ``np.random.Generator``.  The checks of a cloud and of its per-point
+scores are :func:`affsim.checks.check_cloud` and :func:`affsim.checks.check_scores`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from scipy.spatial import ConvexHull
-
-
-def normalize_unit_sphere(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-    """Centre points on their centroid and scale them into the unit sphere.
-
-    Args:
-        points: (n, 3).
-
-    Returns:
-        (normalised points (n, 3) float32, centre (3,), scale) with
-        ``normalised = (points - centre) / scale``.
-    """
-    pts = np.asarray(points, dtype=np.float64)
-    centre = pts.mean(axis=0)
-    scale = float(np.linalg.norm(pts - centre, axis=1).max())
-    scale = scale if scale > 0 else 1.0
-    return ((pts - centre) / scale).astype(np.float32), centre, scale
 
 
 def farthest_point_sample(points: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:

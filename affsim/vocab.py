@@ -13,6 +13,8 @@ user and a model's class index all mean the same thing.
   ``displaY``, ...) mapped to canonical names.
 * ``SYNONYMS``: open-set words for each affordance (``grab`` -> grasp,
   ``slice`` -> cut, ...), used by the open-set instruction split.
+* ``SPLITS``: the object splits, ``train``, ``val`` and ``test``, of the
+  datasets and of the envs' objects.
 
 Unknown names raise ``ValueError`` listing the valid ones.
 """
@@ -24,6 +26,8 @@ import re
 import warnings
 from collections.abc import Iterable
 from types import MappingProxyType
+
+SPLITS: tuple[str, ...] = ("train", "val", "test")
 
 AFFORDANCES: tuple[str, ...] = (
     "grasp",
@@ -255,7 +259,9 @@ def object_category(name: str) -> str:
             f"1-{MAX_CATEGORY_NAME} letters, digits, spaces, '_' or '-' starting with a "
             f"letter (e.g. 'Kettle'), got {name!r}"
         )
-    close = difflib.get_close_matches(text.lower(), [c.lower() for c in CATEGORIES], n=1, cutoff=0.8)
+    close = difflib.get_close_matches(
+        text.lower(), [c.lower() for c in CATEGORIES], n=1, cutoff=0.8
+    )
     if close:
         known = next(c for c in CATEGORIES if c.lower() == close[0])
         # a typo of a known name would silently lose that category's affordance lists

@@ -25,9 +25,9 @@ from affsim.instructions import INSTRUCTION_SPLITS, STYLES
 from affsim.objects.labeled import LabeledObject
 from affsim.sim.scene import MAX_CAMERAS, MAX_IMAGE_HEIGHT, MAX_IMAGE_WIDTH, SceneConfig
 from affsim.sim.sensors import MAX_DEPTH_NOISE, MAX_POINTS, SAMPLERS, CameraConfig
+from affsim.vocab import SPLITS
 
 TASKS = ("touch", "grasp")
-SPLITS = ("train", "val", "test")
 SPLIT_OFFSETS = MappingProxyType({"train": 0, "val": 1_000_000, "test": 2_000_000})
 MAX_OBJECTS_PER_SPLIT = 1_000_000  # keeps the seed ranges of the splits disjoint
 TABLE_HALF_EXTENT = SceneConfig().table_size / 2  # m: the envs' table is [-h, h]^2

@@ -22,6 +22,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from affsim.checks import check_scores as _check_scores
+
 
 @runtime_checkable
 class Predictor(Protocol):
@@ -84,15 +86,8 @@ def is_informed(predictor: object) -> bool:
 
 
 def check_scores(scores: object, n: int) -> np.ndarray:
-    """A predictor's output as (n,) float32 in [0, 1]; a clear ValueError otherwise."""
-    s = np.asarray(scores)
-    if s.shape != (n,):
-        raise ValueError(f"predictor returned scores of shape {s.shape}, expected ({n},)")
-    if not np.issubdtype(s.dtype, np.floating) and s.dtype != np.bool_:
-        raise ValueError(f"predictor returned {s.dtype} scores, expected float32 in [0, 1]")
-    s = s.astype(np.float32)
-    if not np.all(np.isfinite(s)) or s.min(initial=0.0) < 0.0 or s.max(initial=0.0) > 1.0:
-        raise ValueError(
-            f"predictor scores must be finite and in [0, 1], got range [{np.nanmin(s)}, {np.nanmax(s)}]"
-        )
-    return s
+    """A predictor's output as (n,) float32 in [0, 1]; a clear ValueError otherwise.
+
+    The predictor contract's settings of :func:`affsim.checks.check_scores`.
+    """
+    return _check_scores(scores, (n,), source="predictor", dtype=np.float32)

@@ -18,9 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import pickle
-import shutil
 import struct
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,7 +30,7 @@ from torch import nn
 
 from affsim import vocab
 from affsim.instructions import ANSWER
-from affsim.io import make_temp_dir, read_json_object
+from affsim.io import atomic_dir, old_dir, read_json_object
 from affsim.model.state import check_state
 
 FORMAT = "affsim-checkpoint-v1"
@@ -157,15 +155,13 @@ def save_checkpoint(
     if kind not in KINDS:
         raise ValueError(f"unknown model kind {kind!r}; valid: {', '.join(KINDS)}")
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     state = {}
     for k, v in model_state(model).items():
         v = v.detach().cpu()
         if dtype is not None and v.is_floating_point():
             v = v.to(dtype)
         state[k] = v.contiguous()
-    tmp = make_temp_dir(path.parent, prefix=f".{path.name}.")
-    try:
+    with atomic_dir(path) as tmp:
         digest = _write_weights(state, tmp / "model.safetensors", kind)
         if train_state is not None:
             torch.save(train_state, tmp / "train_state.pt")
@@ -182,24 +178,13 @@ def save_checkpoint(
             "weights_sha256": digest,
         }
         (tmp / "config.json").write_text(json.dumps(config, indent=2) + "\n")
-        old = path.with_name(f".{path.name}.old")
-        if old.exists():
-            shutil.rmtree(old)
-        if path.exists():
-            os.replace(path, old)
-        os.replace(tmp, path)
-        if old.exists():
-            shutil.rmtree(old)
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp)
     return path
 
 
 def _resolve(path: str | Path) -> Path:
     path = Path(path)
     if not (path / "config.json").exists():
-        old = path.with_name(f".{path.name}.old")  # a save was interrupted between renames
+        old = old_dir(path)  # a save was interrupted between atomic_dir's renames
         if (old / "config.json").exists():
             return old
         raise FileNotFoundError(
@@ -387,15 +372,7 @@ def release_checkpoint(
     }
     config = json.loads((src / "config.json").read_text())
     config["released_from"] = str(src)
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    tmp = make_temp_dir(dst.parent, prefix=f".{dst.name}.")
-    try:
+    with atomic_dir(dst) as tmp:
         config["weights_sha256"] = _write_weights(state, tmp / "model.safetensors", config["kind"])
         (tmp / "config.json").write_text(json.dumps(config, indent=2) + "\n")
-        if dst.exists():
-            shutil.rmtree(dst)
-        os.replace(tmp, dst)
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp)
     return dst

@@ -30,17 +30,14 @@ from typing import Any, Protocol
 import numpy as np
 from tqdm import tqdm
 
-from affsim.dataset.build import SPLITS, VIEWS
+from affsim.checks import check_scores
+from affsim.dataset.build import VIEWS
 from affsim.dataset.reader import IrasDataset, IrasItem
 from affsim.instructions import INSTRUCTION_SPLITS, STYLES
-from affsim.io import write_json
-from affsim.model.metrics import (
-    DEFAULT_THRESHOLD,
-    SegmentationMetrics,
-    SegmentationResult,
-    jsonable,
-)
+from affsim.io import jsonable, write_json
+from affsim.model.metrics import DEFAULT_THRESHOLD, SegmentationMetrics, SegmentationResult
 from affsim.plugins import call_factory, predictor_label, spec_name
+from affsim.vocab import SPLITS
 
 
 class BatchPredictor(Protocol):
@@ -235,20 +232,6 @@ class SegEvalResult:
         )
 
 
-def _check_output(scores: object, shape: tuple[int, int], who: str) -> np.ndarray:
-    s = np.asarray(scores)
-    if s.shape != shape:
-        raise ValueError(f"{who}.predict_batch returned shape {s.shape}, expected {shape}")
-    if not np.issubdtype(s.dtype, np.floating):
-        raise ValueError(f"{who}.predict_batch returned {s.dtype}, expected float32 in [0, 1]")
-    if not np.all(np.isfinite(s)) or s.min() < 0.0 or s.max() > 1.0:
-        raise ValueError(
-            f"{who}.predict_batch scores must be finite and in [0, 1], got range "
-            f"[{np.nanmin(s)}, {np.nanmax(s)}]"
-        )
-    return s.astype(np.float32)
-
-
 _RECORD_METRICS = ("iou", "precision", "recall", "ap", "auc", "aiou", "sim", "mae")
 
 
@@ -326,16 +309,15 @@ def evaluate_predictor(
             items = [dataset[i] for i in range(start, min(start + batch_size, n))]
             points = np.stack([np.asarray(it.points, dtype=np.float32) for it in items])
             questions = [it.question for it in items]
-            scores = _check_output(
-                predict_items(
-                    predictor,
-                    points,
-                    questions,
-                    [it.category for it in items],
-                    [it.affordance for it in items],
-                ),
-                points.shape[:2],
-                who,
+            raw = predict_items(
+                predictor,
+                points,
+                questions,
+                [it.category for it in items],
+                [it.affordance for it in items],
+            )
+            scores = check_scores(
+                raw, points.shape[:2], source=f"{who}.predict_batch", dtype=np.float32, bools=False
             )
             if keep_scores:
                 kept.append(scores)

@@ -104,6 +104,8 @@ from typing import Any
 import numpy as np
 
 from affsim import vocab
+from affsim.checks import check_scores
+from affsim.io import jsonable
 
 DEFAULT_THRESHOLD = 0.5
 # aIoU thresholds of the released 3D AffordanceNet utils/eval.py and LASO eval_lyc.py.
@@ -116,18 +118,6 @@ SIM_EPS = 1e-12  # LASO's eps in SIM: an all-zero map normalises to zeros, not N
 
 
 # --------------------------------------------------------------- validation
-
-
-def _check_scores(scores: np.ndarray, name: str = "scores") -> np.ndarray:
-    s = np.asarray(scores)
-    if not np.issubdtype(s.dtype, np.floating) and s.dtype != np.bool_:
-        raise ValueError(f"{name} must be floats in [0, 1], got dtype {s.dtype}")
-    s = s.astype(np.float64)
-    if s.size and (not np.all(np.isfinite(s)) or s.min() < 0.0 or s.max() > 1.0):
-        raise ValueError(
-            f"{name} must be finite and in [0, 1], got range [{np.nanmin(s)}, {np.nanmax(s)}]"
-        )
-    return s
 
 
 def _check_mask(mask: np.ndarray, shape: tuple[int, ...], name: str = "gt") -> np.ndarray:
@@ -158,7 +148,7 @@ def binarize(scores: np.ndarray, threshold: float = DEFAULT_THRESHOLD) -> np.nda
     Returns:
         (..., N) bool.
     """
-    return _check_scores(scores) >= _check_threshold(threshold)
+    return check_scores(scores) >= _check_threshold(threshold)
 
 
 # ------------------------------------------------------- binary, per sample
@@ -392,7 +382,7 @@ def instance_level(counts: Counts) -> InstanceLevel:
 
 
 def _one_row(scores: np.ndarray, gt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    s = _check_scores(scores).ravel()
+    s = check_scores(scores).ravel()
     g = _check_mask(gt, np.asarray(scores).shape).ravel()
     return s, g
 
@@ -508,8 +498,8 @@ def similarity(pred: np.ndarray, target: np.ndarray, eps: float = SIM_EPS) -> fl
     Returns:
         SIM in [0, 1].
     """
-    p = _check_scores(pred).ravel()
-    q = _check_scores(target, "soft gt").ravel()
+    p = check_scores(pred).ravel()
+    q = check_scores(target, name="soft gt").ravel()
     if p.shape != q.shape:
         raise ValueError(f"pred has shape {p.shape}, soft gt {q.shape}")
     p = p / (p.sum() + eps)
@@ -519,15 +509,15 @@ def similarity(pred: np.ndarray, target: np.ndarray, eps: float = SIM_EPS) -> fl
 
 def mean_absolute_error(pred: np.ndarray, target: np.ndarray) -> float:
     """Mean over points of ``|pred - target|`` (LASO's MAE) of one sample."""
-    p = _check_scores(pred).ravel()
-    q = _check_scores(target, "soft gt").ravel()
+    p = check_scores(pred).ravel()
+    q = check_scores(target, name="soft gt").ravel()
     return float(np.mean(np.abs(p - q))) if p.size else math.nan
 
 
 def mean_squared_error(pred: np.ndarray, target: np.ndarray) -> float:
     """Mean over points of ``(pred - target)^2`` (3D AffordanceNet's MSE) of one sample."""
-    p = _check_scores(pred).ravel()
-    q = _check_scores(target, "soft gt").ravel()
+    p = check_scores(pred).ravel()
+    q = check_scores(target, name="soft gt").ravel()
     return float(np.mean((p - q) ** 2)) if p.size else math.nan
 
 
@@ -635,21 +625,6 @@ def _dataclass_dict(obj: Any) -> dict[str, Any]:
     return {f.name: getattr(obj, f.name) for f in fields(obj)}
 
 
-def jsonable(v: Any) -> Any:
-    """``v`` with numpy values as Python ones and NaN/inf as None (JSON has no NaN)."""
-    if isinstance(v, Mapping):
-        return {str(k): jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [jsonable(x) for x in v]
-    if isinstance(v, np.ndarray):
-        return jsonable(v.tolist())
-    if isinstance(v, np.generic):
-        v = v.item()
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
-
-
 _SAMPLE_KEYS = ("iou", "accuracy", "precision", "recall", "ap", "auc", "aiou", "sim", "mae", "mse")
 
 
@@ -717,11 +692,11 @@ class SegmentationMetrics:
         Raises:
             ValueError: on shapes that disagree, scores outside [0, 1] or unknown names.
         """
-        s = _check_scores(scores)
+        s = check_scores(scores)
         if s.ndim != 2:
             raise ValueError(f"scores must be (B, N), got shape {s.shape}")
         g = _check_mask(gt, s.shape)
-        q = _check_scores(soft_gt, "soft gt")
+        q = check_scores(soft_gt, name="soft gt")
         if q.shape != s.shape:
             raise ValueError(f"soft gt has shape {q.shape}, expected {s.shape}")
         b = s.shape[0]

@@ -44,9 +44,10 @@ from scipy.spatial import cKDTree
 
 from affsim import vocab
 from affsim.dataset.affordancenet import check_up_axis, to_z_up
-from affsim.dataset.build import SPLITS, VIEWS
+from affsim.dataset.build import VIEWS
 from affsim.dataset.reader import load_manifest
 from affsim.dataset.shard import read_shard
+from affsim.vocab import SPLITS
 
 MATCH_POINTS = 256  # points per cloud in the Chamfer match (the carry uses every point)
 

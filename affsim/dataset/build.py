@@ -38,10 +38,10 @@ from affsim.dataset.shapes import make_record
 from affsim.dataset.shard import ShardError, file_sha256, read_shard, write_shard
 from affsim.io import remove_stale_temporaries, write_json
 from affsim.objects import make_object
+from affsim.vocab import SPLITS
 
 log = logging.getLogger(__name__)
 
-SPLITS = ("train", "val", "test")
 VIEWS = ("full", "partial")
 
 

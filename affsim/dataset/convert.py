@@ -17,11 +17,12 @@ import numpy as np
 
 from affsim import vocab
 from affsim.dataset.affordancenet import AffordanceNetShape, Cloud, read_pickle, write_pickle
-from affsim.dataset.build import SPLITS, make_manifest, write_shard
+from affsim.dataset.build import make_manifest, write_shard
 from affsim.dataset.reader import load_manifest
 from affsim.dataset.shapes import SOFT_LEVELS
 from affsim.dataset.shard import read_shard
 from affsim.io import write_json
+from affsim.vocab import SPLITS
 
 SHARD_SIZE = 64
 

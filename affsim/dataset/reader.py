@@ -17,9 +17,9 @@ from pathlib import Path, PurePosixPath
 import numpy as np
 
 from affsim import instructions, vocab
-from affsim.dataset.build import SPLITS
 from affsim.dataset.shard import read_shard
 from affsim.io import read_json_object
+from affsim.vocab import SPLITS
 
 MIN_REGION_POINTS = 10  # a view that shows fewer points of a region has no item for it
 

@@ -83,7 +83,7 @@ def build_object(
         scale: extra factor after the unit conversion.
         up: "z" or "y", the mesh's up axis.
         coacd: convex decomposition settings.
-        cache_dir: CoACD cache folder (default ``$AFFSIM_CACHE_DIR`` or ~/.cache).
+        cache_dir: CoACD cache folder (default ``$AFFSIM_CACHE_DIR/coacd``, ~/.cache/affsim/coacd).
         collision: "coacd" or "hull" (see :func:`check_collision`).
         material: material of parts the labels give none; default per category.
         params: extra entries for ``LabeledObject.params`` (source path, ...).

@@ -14,8 +14,8 @@ is stored on disk and a second import of the same mesh with the same settings
 reads it back without running CoACD.
 
 Cache: one ``<sha256>.npz`` per component in the folder given by the
-``cache_dir`` argument, else ``$AFFSIM_CACHE_DIR``, else
-``~/.cache/affsim/coacd``.  The key hashes the component's vertices (float64)
+``cache_dir`` argument, else ``coacd/`` in affsim's cache folder
+(``$AFFSIM_CACHE_DIR``, default ``~/.cache/affsim``: :func:`affsim.io.cache_dir`).  The key hashes the component's vertices (float64)
 and faces (int64), every CoACD setting of :class:`CoacdConfig` and the coacd
 package version, so changing any of them recomputes.  The file holds
 ``vertices`` (v, 3) float64, ``faces`` (f, 3) int64 (indices local to each
@@ -40,7 +40,6 @@ from __future__ import annotations
 import hashlib
 import importlib.metadata
 import json
-import os
 import subprocess
 import sys
 import tempfile
@@ -53,9 +52,8 @@ import trimesh
 
 from affsim.importers.hulls import is_convex, is_flat, safe_hull
 from affsim.io import atomic_path
+from affsim.io import cache_dir as affsim_cache_dir
 
-CACHE_ENV = "AFFSIM_CACHE_DIR"
-DEFAULT_CACHE = Path("~/.cache/affsim/coacd")
 MAX_FACES = 20_000  # default CoACD face budget per component (see the module docstring)
 # Upper bounds of CoACD's effort settings: past them one cut takes minutes.
 EFFORT_LIMITS = {"mcts_iterations": 1000, "resolution": 50_000, "preprocess_resolution": 200}
@@ -188,11 +186,14 @@ DEFAULT_COACD = CoacdConfig()  # frozen, so one shared default instance is safe
 
 
 def cache_root(cache_dir: str | Path | None = None) -> Path:
-    """The cache folder: ``cache_dir``, else ``$AFFSIM_CACHE_DIR``, else ~/.cache."""
+    """The cache folder: ``cache_dir``, else ``coacd/`` in affsim's cache folder.
+
+    affsim's cache folder is ``$AFFSIM_CACHE_DIR``, default ``~/.cache/affsim``
+    (:func:`affsim.io.cache_dir`).
+    """
     if cache_dir is not None:
         return Path(cache_dir).expanduser()
-    env = os.environ.get(CACHE_ENV)
-    return Path(env).expanduser() if env else DEFAULT_CACHE.expanduser()
+    return affsim_cache_dir("coacd")
 
 
 def coacd_version() -> str:

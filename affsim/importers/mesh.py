@@ -117,8 +117,8 @@ def load_labeled_mesh(
         scale: extra factor applied after the unit conversion.
         up: the mesh's up axis, "z" or "y".
         coacd: convex decomposition settings.
-        cache_dir: CoACD cache folder; default ``$AFFSIM_CACHE_DIR`` or
-            ``~/.cache/affsim/coacd``.
+        cache_dir: CoACD cache folder; default ``coacd/`` in ``$AFFSIM_CACHE_DIR``
+            (``~/.cache/affsim/coacd``).
         collision: "coacd", or "hull" for one hull per connected component
             (quick, for previews and tests; concave parts are filled in).
         material: material of parts the sidecar gives none; default per

@@ -233,11 +233,6 @@ class LabeledObject:
         )
         return tris, normals, areas, pids
 
-    def part_areas(self) -> np.ndarray:
-        """(num_parts,) visible surface area of each part, m^2."""
-        _, _, areas, pids = self.visible_surface
-        return np.bincount(pids, weights=areas, minlength=len(self.parts))
-
     def sample_points(
         self,
         n: int,

@@ -12,10 +12,13 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import QhullError, cKDTree
 
+from affsim.checks import check_cloud, check_scores
 from affsim.pointcloud import hidden_point_removal
 
 # A camera whose ray meets the normal at |cos| below this cannot tell its sign.
 GRAZING_COS = 0.2
+# Planner scores this far outside [0, 1] are clipped, not refused (a caller's rounding).
+SCORE_TOLERANCE = 1e-6
 
 
 def check_positive(obj: object, *names: str) -> None:
@@ -26,32 +29,9 @@ def check_positive(obj: object, *names: str) -> None:
             raise ValueError(f"{type(obj).__name__}.{name} must be positive, got {value!r}")
 
 
-def check_cloud(points: np.ndarray) -> np.ndarray:
-    """(N, 3) float64 copy of ``points``; ``ValueError`` if empty, misshaped or not finite."""
-    p = np.asarray(points, dtype=np.float64)
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise ValueError(f"points must have shape (N, 3), got {p.shape}")
-    if len(p) == 0:
-        raise ValueError("points is an empty point cloud (0 points)")
-    bad = ~np.isfinite(p).all(axis=1)
-    if bad.any():
-        rows = np.flatnonzero(bad)
-        raise ValueError(
-            f"points contain NaN or inf in {len(rows)} rows (first: {rows[:5].tolist()})"
-        )
-    return p
-
-
-def check_scores(scores: np.ndarray, n: int) -> np.ndarray:
-    """(N,) float64 region scores in [0, 1]; ``ValueError`` on a shape or value problem."""
-    s = np.asarray(scores, dtype=np.float64)
-    if s.shape != (n,):
-        raise ValueError(f"scores must have shape ({n},) to match points, got {s.shape}")
-    if not np.isfinite(s).all():
-        raise ValueError(f"scores contain {int((~np.isfinite(s)).sum())} NaN or inf values")
-    if s.min() < -1e-6 or s.max() > 1 + 1e-6:
-        raise ValueError(f"scores must lie in [0, 1], got range [{s.min()}, {s.max()}]")
-    return np.clip(s, 0.0, 1.0)
+def check_planner_scores(scores: object, n: int) -> np.ndarray:
+    """(n,) float64 region scores or a 0/1 mask, in [0, 1] (:func:`affsim.checks.check_scores`)."""
+    return check_scores(scores, (n,), integers=True, tolerance=SCORE_TOLERANCE)
 
 
 def check_viewpoints(viewpoints: np.ndarray | None) -> np.ndarray | None:
@@ -107,7 +87,7 @@ def prepare_cloud(
     for an rng that is not a ``numpy.random.Generator``.
     """
     p = check_cloud(points)
-    s = check_scores(scores, len(p))
+    s = check_planner_scores(scores, len(p))
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
     vps = check_viewpoints(viewpoints)

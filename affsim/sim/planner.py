@@ -25,11 +25,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from affsim.checks import check_cloud
 from affsim.sim.grasp_pose import GraspPose, GripperSpec
 from affsim.sim.normals import (
-    check_cloud,
+    check_planner_scores,
     check_positive,
-    check_scores,
     prepare_cloud,
     round_part_radius,
     select_region,
@@ -500,6 +500,6 @@ def grasp_region_hit(
     """
     c = check_cloud(contact_points)
     p = check_cloud(points)
-    s = check_scores(scores, len(p))
+    s = check_planner_scores(scores, len(p))
     d, i = cKDTree(p).query(c)
     return float(np.mean((d <= max_distance) & (s[i] >= threshold)))

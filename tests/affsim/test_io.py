@@ -67,3 +67,68 @@ def test_a_failed_write_leaves_nothing_behind(tmp_path: Path) -> None:
 def test_temporary_names_do_not_collide(tmp_path: Path) -> None:
     names = {aio.make_temp_dir(tmp_path, prefix="d.") for _ in range(50)}
     assert len(names) == 50
+
+
+def test_atomic_dir_writes_replaces_and_rolls_back(tmp_path: Path, monkeypatch) -> None:
+    target = tmp_path / "sub" / "obj"
+    with aio.atomic_dir(target) as tmp:
+        assert tmp.parent == target.parent and tmp.name.startswith(".obj.") and not target.exists()
+        (tmp / "a.txt").write_text("1")
+    assert (target / "a.txt").read_text() == "1"
+    with pytest.raises(RuntimeError), aio.atomic_dir(target) as tmp:
+        (tmp / "a.txt").write_text("half")
+        raise RuntimeError("crash")
+    with aio.atomic_dir(target) as tmp:
+        (tmp / "b.txt").write_text("2")
+    assert sorted(p.name for p in target.iterdir()) == ["b.txt"]  # replaced whole
+    assert sorted(p.name for p in target.parent.iterdir()) == ["obj"]  # no temporary, no .old
+
+    real = os.replace
+
+    def second_rename_fails(src, dst):
+        if Path(src).name.endswith(".tmp"):
+            raise OSError("disk full")
+        real(src, dst)
+
+    monkeypatch.setattr(aio.os, "replace", second_rename_fails)
+    with pytest.raises(OSError, match="disk full"), aio.atomic_dir(target) as tmp:
+        (tmp / "c.txt").write_text("3")
+    assert sorted(p.name for p in target.iterdir()) == ["b.txt"]  # the previous one put back
+    assert sorted(p.name for p in target.parent.iterdir()) == ["obj"]
+
+
+def test_jsonable_makes_numpy_and_nan_plain() -> None:
+    import json
+    from types import MappingProxyType
+
+    import numpy as np
+
+    value = {
+        1: np.float32(0.5),
+        "a": (np.int64(3), np.array([1.0, np.nan])),
+        "m": MappingProxyType({"x": np.float64("inf"), "y": np.bool_(True)}),
+        "n": float("nan"),
+    }
+    out = aio.jsonable(value)
+    assert out == {"1": 0.5, "a": [3, [1.0, None]], "m": {"x": None, "y": True}, "n": None}
+    assert json.loads(json.dumps(out, allow_nan=False)) == out
+
+
+def test_cache_dir_reads_one_variable_and_the_old_name_with_a_warning(
+    tmp_path: Path, monkeypatch
+) -> None:
+    import warnings
+
+    monkeypatch.delenv(aio.CACHE_ENV, raising=False)
+    monkeypatch.delenv(aio.OLD_CACHE_ENV, raising=False)
+    assert aio.cache_dir() == Path.home() / ".cache" / "affsim"
+    monkeypatch.setenv(aio.CACHE_ENV, str(tmp_path / "new"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert aio.cache_dir() == tmp_path / "new"
+        assert aio.cache_dir("coacd") == tmp_path / "new" / "coacd"
+    monkeypatch.setenv(aio.OLD_CACHE_ENV, str(tmp_path / "old"))
+    assert aio.cache_dir() == tmp_path / "new"  # the new name wins, silently
+    monkeypatch.delenv(aio.CACHE_ENV)
+    with pytest.warns(DeprecationWarning, match=r"\$AFFSIM_CACHE is deprecated.*AFFSIM_CACHE_DIR"):
+        assert aio.cache_dir("llm") == tmp_path / "old" / "llm"

@@ -13,6 +13,7 @@ import trimesh
 
 from affsim.importers import CoacdConfig, convex_pieces, load_labeled_mesh
 from affsim.importers import coacd_cache as cc
+from affsim.io import CACHE_ENV, OLD_CACHE_ENV
 
 # Fast settings for a tiny mesh: a few pieces, a short tree search; in this
 # process (timeout_s=None), so that the spies below see CoACD's calls.
@@ -98,10 +99,13 @@ def test_key_changes_with_mesh_and_settings(l_shape) -> None:
 
 
 def test_cache_folder_from_argument_env_or_home(tmp_path, monkeypatch) -> None:
-    monkeypatch.setenv(cc.CACHE_ENV, str(tmp_path / "env"))
+    # $AFFSIM_CACHE_DIR is affsim's cache folder (affsim.io.cache_dir); CoACD's is coacd/ in it.
+    monkeypatch.delenv(CACHE_ENV, raising=False)
+    monkeypatch.delenv(OLD_CACHE_ENV, raising=False)
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "env"))
     assert cc.cache_root(tmp_path / "arg") == tmp_path / "arg"
-    assert cc.cache_root() == tmp_path / "env"
-    monkeypatch.delenv(cc.CACHE_ENV)
+    assert cc.cache_root() == tmp_path / "env" / "coacd"
+    monkeypatch.delenv(CACHE_ENV)
     assert cc.cache_root().parts[-3:] == (".cache", "affsim", "coacd")
 
 
