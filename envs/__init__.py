@@ -1,10 +1,12 @@
 """Gymnasium environments and policies for affsim.
 
 Imports affsim and gymnasium, never torch; talks to a model only through the
-Predictor protocol.  (The environments arrive with the Gymnasium issue.)
+Predictor protocol.
 
-Importing this package registers ``affsim/Touch-v0``, ``affsim/Grasp-v0`` and
-the multi-step ``affsim/GraspControl-v0``;
+Importing this package registers every id of :data:`ENV_IDS` (the one-step
+``affsim/Touch-v0``, ``affsim/Grasp-v0``, the multi-step
+``affsim/GraspControl-v0`` and their ``-v1`` versions; the table is
+:data:`affsim.envs.registration.ENVS`);
 ``gym.make("envs:affsim/Grasp-v0")`` does the import itself.
 """
 

@@ -3,7 +3,9 @@
 affsim must not import envs, so its CLI finds these through the
 ``affsim.commands`` entry-point group (pyproject.toml): each entry point is a
 function that adds one subparser and sets its ``handler(args) -> str``.
-This module only defines arguments; the work is imported when the command runs.
+This module only defines arguments (the names it offers come from their
+owners: the ids from :mod:`affsim.envs.registration`, the policies from
+:mod:`affsim.envs.policies`); the work is imported when the command runs.
 """
 
 from __future__ import annotations
@@ -11,19 +13,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-POLICIES = ("random", "oracle", "predictor")
-# Every registered id (affsim.envs.registration.ENV_IDS; a test keeps the two
-# equal), written out so that ``affsim --help`` imports no gymnasium.
-ENV_IDS = (
-    "affsim/Touch-v0",
-    "affsim/Grasp-v0",
-    "affsim/GraspControl-v0",
-    "affsim/Touch-v1",
-    "affsim/Grasp-v1",
-    "affsim/GraspControl-v1",
-)
-# The one-step ids that eval-policy's policies (random, oracle, predictor) act on.
-EVAL_ENV_IDS = ("affsim/Touch-v0", "affsim/Grasp-v0", "affsim/Touch-v1", "affsim/Grasp-v1")
+from affsim.envs.policies import POLICIES
+from affsim.envs.registration import ENV_IDS, ONE_STEP_ENV_IDS
+
 INSTRUCTION_SPLIT_HELP = (
     "questions: train, closed, paraphrase or open (default: closed, the held-out "
     "questions of 3D-AffordanceLLM; train with --split train)"
@@ -41,7 +33,7 @@ def add_eval_policy(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--env",
         default="affsim/Grasp-v1",
-        help=f"registered env id: {', '.join(ENV_IDS)} (eval-policy runs {' and '.join(EVAL_ENV_IDS)}"
+        help=f"registered env id: {', '.join(ENV_IDS)} (eval-policy runs {' and '.join(ONE_STEP_ENV_IDS)}"
         "; -v1 redraws episodes whose asked region the view hides, -v0 keeps them; "
         "GraspControl is the step-by-step control env for RL agents: "
         "python -m affsim.benchmarks.rl)",

@@ -57,11 +57,11 @@ from gymnasium.vector.async_vector_env import AsyncState
 from tqdm import tqdm
 
 from affsim import envs  # noqa: F401  (registers the ids)
-from affsim.envs.commands import ENV_IDS, EVAL_ENV_IDS, POLICIES
 from affsim.envs.episode_log import EpisodeLog
-from affsim.envs.policies import PredictorPolicy, make_policy
+from affsim.envs.policies import POLICIES, PredictorPolicy, make_policy
 from affsim.envs.predictor import InformedPredictor, Predictor, is_informed
-from affsim.io import write_json
+from affsim.envs.registration import ASYNC_VECTOR_KWARGS, ENV_IDS, ONE_STEP_ENV_IDS
+from affsim.io import jsonable, write_json
 from affsim.plugins import call_factory, predictor_label, spec_name
 from affsim.sim.scoring import wilson_interval
 
@@ -232,20 +232,6 @@ def load_predictor(
     return _check_predictor(call_factory(spec, kwargs), f"{spec}()'s result")
 
 
-def _jsonable(v: Any) -> Any:
-    if isinstance(v, dict):
-        return {k: _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, np.ndarray):
-        return _jsonable(v.tolist())
-    if isinstance(v, np.generic):
-        return v.item()
-    if isinstance(v, float) and not np.isfinite(v):
-        return None
-    return v
-
-
 RECORD_KEYS = (
     "category",
     "affordance",
@@ -263,7 +249,7 @@ RECORD_KEYS = (
 
 def _record(episode: int, seed: int, info: dict[str, Any], plan) -> dict[str, Any]:
     rec = {"episode": episode, "seed": seed}
-    rec.update({k: _jsonable(info[k]) for k in RECORD_KEYS if k in info})
+    rec.update({k: jsonable(info[k]) for k in RECORD_KEYS if k in info})
     rec["planned"] = bool(plan.planned)
     return rec
 
@@ -293,7 +279,7 @@ def _act_all(policy, obs: list[dict], infos: list[dict]) -> tuple[np.ndarray, li
 
 def _header(cfg: EvalConfig) -> dict[str, Any]:
     # what makes the records: a resumed run must match it (episodes and workers change none)
-    return _jsonable({**_settings(cfg), "env_kwargs": cfg.make_kwargs()})
+    return jsonable({**_settings(cfg), "env_kwargs": cfg.make_kwargs()})
 
 
 def _settings(cfg: EvalConfig) -> dict[str, Any]:
@@ -431,16 +417,11 @@ _WORKER_FAILURES = (EOFError, ConnectionError, BrokenPipeError, multiprocessing.
 
 def _make_vector_env(cfg: EvalConfig, kwargs: dict) -> gym.vector.VectorEnv:
     # Every step ends every episode, and each batch is reset with explicit seeds.
-    # Spawned workers: a forked child of a process that has rendered can hang in EGL.
     return gym.make_vec(
         cfg.env,
         num_envs=cfg.workers,
         vectorization_mode="async",
-        vector_kwargs={
-            "autoreset_mode": gym.vector.AutoresetMode.DISABLED,
-            "context": "spawn",
-            "shared_memory": False,  # gymnasium 1.4 returns a stale Text from shared memory
-        },
+        vector_kwargs={"autoreset_mode": gym.vector.AutoresetMode.DISABLED, **ASYNC_VECTOR_KWARGS},
         **kwargs,
     )
 
@@ -652,7 +633,7 @@ def check_env(env_id: str) -> None:
         raise ValueError(
             f"--env {env_id!r} is not a registered env id; the affsim ids are: {', '.join(ids)}"
         )
-    if env_id in ENV_IDS and env_id not in EVAL_ENV_IDS:
+    if env_id in ENV_IDS and env_id not in ONE_STEP_ENV_IDS:
         raise ValueError(
             f"--env {env_id} is a multi-step control env (an RL agent moves the gripper step by "
             "step), and eval-policy's policies plan one whole action per episode: use --env "

@@ -22,6 +22,7 @@ sampling, so a run is reproducible.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 import gymnasium as gym
@@ -35,7 +36,6 @@ from affsim.envs.actions import (
     encode_touch,
     unit,
 )
-from affsim.envs.commands import POLICIES
 from affsim.envs.predictor import InformedPredictor, Predictor, check_scores, is_informed
 from affsim.sim.grasp_pose import GripperSpec
 from affsim.sim.planner import GraspPlannerConfig, TouchPlannerConfig, plan_grasps, plan_touch
@@ -250,6 +250,14 @@ class PredictorPolicy(_PlannerPolicy):
         return np.stack(actions)
 
 
+# The policies by name (make_policy, eval-policy's --policy): a new policy is a class
+# above and one line here.
+POLICY_CLASSES: MappingProxyType[str, type] = MappingProxyType(
+    {"random": RandomPolicy, "oracle": OraclePolicy, "predictor": PredictorPolicy}
+)
+POLICIES: tuple[str, ...] = tuple(POLICY_CLASSES)
+
+
 def make_policy(
     name: str,
     env: gym.Env,
@@ -262,20 +270,19 @@ def make_policy(
     (:class:`affsim.envs.predictor.InformedPredictor`) told each episode's true
     category and affordance.
     """
-    if name == "random":
-        return RandomPolicy(env, seed)
-    if name == "oracle":
-        return OraclePolicy(env, seed)
+    if name not in POLICIES:
+        raise ValueError(f"unknown policy {name!r}; valid: {', '.join(POLICIES)}")
     if name == "predictor":
         if predictor is None:
             raise ValueError("policy 'predictor' needs a predictor object")
         return PredictorPolicy(env, predictor, seed)
-    raise ValueError(f"unknown policy {name!r}; valid: {', '.join(POLICIES)}")
+    return POLICY_CLASSES[name](env, seed)
 
 
 __all__ = [
     "GRASP_DIM",
     "POLICIES",
+    "POLICY_CLASSES",
     "TOUCH_DIM",
     "OraclePolicy",
     "PlanInfo",

@@ -1,9 +1,11 @@
 """Registration of the affsim environment ids with Gymnasium.
 
-``import envs`` registers them.  Gymnasium 1.x has no plugin entry points
-(``load_plugin_envs`` was removed in 1.0); instead the start-up hook of
-:mod:`affsim.envs.plugin_hook` (installed by ``scripts/setup.sh``) calls
-:func:`register_envs` as soon as gymnasium is imported, so
+Each id is one row of :data:`ENVS` (entry point, time limit, the id's
+defaults); ``import affsim.envs`` registers them all.  Gymnasium 1.x has no
+plugin entry points (``load_plugin_envs`` was removed in 1.0); instead the
+start-up hook of :mod:`affsim.envs.plugin_hook` (installed by
+``scripts/setup.sh``) calls :func:`register_envs` as soon as gymnasium is
+imported, so
 ``gym.make("affsim/Grasp-v0")`` needs no import.  Without the hook, the
 ``module:id`` form imports the package first: ``gym.make("envs:affsim/Grasp-v0")``.
 
@@ -27,9 +29,12 @@ from __future__ import annotations
 
 import functools
 import os
+import re
 import sys
 import warnings
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 import gymnasium as gym
@@ -41,45 +46,70 @@ from gymnasium.vector.utils import read_from_shared_memory
 # in benchmarks/oracle.py).  A constant here: this module stays light to import.
 V1_MIN_REGION_POINTS = 20
 
-ENV_IDS: dict[str, str] = {
-    "affsim/Touch-v0": "affsim.envs.touch:TouchEnv",
-    "affsim/Grasp-v0": "affsim.envs.grasp:GraspEnv",
-    "affsim/GraspControl-v0": "affsim.envs.grasp_control:GraspControlEnv",
-    "affsim/Touch-v1": "affsim.envs.touch:TouchEnv",
-    "affsim/Grasp-v1": "affsim.envs.grasp:GraspEnv",
-    "affsim/GraspControl-v1": "affsim.envs.grasp_control:GraspControlEnv",
-}
-# A -v0 id is frozen; -v1 is the same class with these defaults (the envs'
-# Version History says why).  Users' kwargs override them.
-ID_KWARGS: dict[str, dict[str, Any]] = {
-    "affsim/Touch-v1": {"min_region_points": V1_MIN_REGION_POINTS},
-    "affsim/Grasp-v1": {"min_region_points": V1_MIN_REGION_POINTS},
-    "affsim/GraspControl-v1": {"min_region_points": V1_MIN_REGION_POINTS, "squeeze": True},
-}
-# The TimeLimit of the multi-step ids (the one-step ones end by themselves).
-MAX_EPISODE_STEPS: dict[str, int] = {"affsim/GraspControl-v0": 50, "affsim/GraspControl-v1": 50}
-# What plain ``gym.make_vec(id, n)`` builds (functions below, one per id).
-VECTOR_ENTRY_POINTS: dict[str, str] = {
-    "affsim/Touch-v0": "affsim.envs.registration:touch_v0_vector",
-    "affsim/Grasp-v0": "affsim.envs.registration:grasp_v0_vector",
-    "affsim/GraspControl-v0": "affsim.envs.registration:grasp_control_v0_vector",
-    "affsim/Touch-v1": "affsim.envs.registration:touch_v1_vector",
-    "affsim/Grasp-v1": "affsim.envs.registration:grasp_v1_vector",
-    "affsim/GraspControl-v1": "affsim.envs.registration:grasp_control_v1_vector",
-}
+
+@dataclass(frozen=True)
+class EnvEntry:
+    """One registered id: what ``gym.register`` is given for it."""
+
+    entry_point: str  # "module:Class" of the env
+    # The TimeLimit of a multi-step id; None: a one-step env, whose episodes end by themselves.
+    max_episode_steps: int | None = None
+    # Defaults of this id over the class's (a -vN id's changes); users' kwargs override them.
+    kwargs: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+
+
+_V1 = MappingProxyType({"min_region_points": V1_MIN_REGION_POINTS})
+_CONTROL = "affsim.envs.grasp_control:GraspControlEnv"
+# Every affsim id, registered once from here.  A -v0 id is frozen; -v1 is the same
+# class with the defaults given (the envs' Version History says why).
+ENVS: Mapping[str, EnvEntry] = MappingProxyType(
+    {
+        "affsim/Touch-v0": EnvEntry("affsim.envs.touch:TouchEnv"),
+        "affsim/Grasp-v0": EnvEntry("affsim.envs.grasp:GraspEnv"),
+        "affsim/GraspControl-v0": EnvEntry(_CONTROL, max_episode_steps=50),
+        "affsim/Touch-v1": EnvEntry("affsim.envs.touch:TouchEnv", kwargs=_V1),
+        "affsim/Grasp-v1": EnvEntry("affsim.envs.grasp:GraspEnv", kwargs=_V1),
+        "affsim/GraspControl-v1": EnvEntry(
+            _CONTROL, max_episode_steps=50, kwargs=MappingProxyType({**_V1, "squeeze": True})
+        ),
+    }
+)
+ENV_IDS: tuple[str, ...] = tuple(ENVS)
+# The one-step ids (no TimeLimit), which eval-policy's policies act on.
+ONE_STEP_ENV_IDS: tuple[str, ...] = tuple(i for i, e in ENVS.items() if e.max_episode_steps is None)
+
+
+# The AsyncVectorEnv settings of affsim's vector envs (make_vec's async default,
+# eval-policy's workers).  affsim's renderers are fork-safe (affsim.sim.gl), but a
+# forked worker still inherits the rest of the parent (torch's or OpenMP's threads, a
+# GL context made outside affsim, large caches); spawned workers start clean, at the
+# price of importing affsim once each.  Observations go by pipe, as the figures in
+# benchmarks/RESULTS.md were measured (shared memory is correct too: see InstructionText).
+ASYNC_VECTOR_KWARGS: Mapping[str, Any] = MappingProxyType(
+    {"context": "spawn", "shared_memory": False}
+)
+
+
+def vector_entry_point(env_id: str) -> str:
+    """What plain ``gym.make_vec(env_id, n)`` calls: ``"affsim.envs.registration:touch_v0_vector"``.
+
+    The function (one per id, made below) is :func:`make_vector_env` for that id.
+    """
+    name, version = env_id.split("/", 1)[1].rsplit("-", 1)
+    return f"{__name__}:{re.sub(r'(?<!^)(?=[A-Z])', '_', name).lower()}_{version}_vector"
 
 
 def register_envs() -> None:
     """Register every affsim id (idempotent); the env modules are imported lazily by make."""
-    for env_id, entry_point in ENV_IDS.items():
+    for env_id, entry in ENVS.items():
         if env_id not in gym.registry:
             gym.register(
                 id=env_id,
-                entry_point=entry_point,
+                entry_point=entry.entry_point,
                 nondeterministic=False,
-                max_episode_steps=MAX_EPISODE_STEPS.get(env_id),
-                vector_entry_point=VECTOR_ENTRY_POINTS[env_id],
-                kwargs=dict(ID_KWARGS.get(env_id, {})),
+                max_episode_steps=entry.max_episode_steps,
+                vector_entry_point=vector_entry_point(env_id),
+                kwargs=dict(entry.kwargs),
             )
 
 
@@ -106,34 +136,13 @@ def make_vector_env(env_id: str, num_envs: int = 1, **kwargs: Any) -> gym.vector
     )
 
 
-def touch_v0_vector(num_envs: int = 1, **kwargs: Any) -> gym.vector.SyncVectorEnv:
-    """``gym.make_vec("affsim/Touch-v0", n)``: see :func:`make_vector_env`."""
-    return make_vector_env("affsim/Touch-v0", num_envs, **kwargs)
-
-
-def grasp_v0_vector(num_envs: int = 1, **kwargs: Any) -> gym.vector.SyncVectorEnv:
-    """``gym.make_vec("affsim/Grasp-v0", n)``: see :func:`make_vector_env`."""
-    return make_vector_env("affsim/Grasp-v0", num_envs, **kwargs)
-
-
-def grasp_control_v0_vector(num_envs: int = 1, **kwargs: Any) -> gym.vector.SyncVectorEnv:
-    """``gym.make_vec("affsim/GraspControl-v0", n)``: see :func:`make_vector_env`."""
-    return make_vector_env("affsim/GraspControl-v0", num_envs, **kwargs)
-
-
-def touch_v1_vector(num_envs: int = 1, **kwargs: Any) -> gym.vector.SyncVectorEnv:
-    """``gym.make_vec("affsim/Touch-v1", n)``: see :func:`make_vector_env`."""
-    return make_vector_env("affsim/Touch-v1", num_envs, **kwargs)
-
-
-def grasp_v1_vector(num_envs: int = 1, **kwargs: Any) -> gym.vector.SyncVectorEnv:
-    """``gym.make_vec("affsim/Grasp-v1", n)``: see :func:`make_vector_env`."""
-    return make_vector_env("affsim/Grasp-v1", num_envs, **kwargs)
-
-
-def grasp_control_v1_vector(num_envs: int = 1, **kwargs: Any) -> gym.vector.SyncVectorEnv:
-    """``gym.make_vec("affsim/GraspControl-v1", n)``: see :func:`make_vector_env`."""
-    return make_vector_env("affsim/GraspControl-v1", num_envs, **kwargs)
+# The vector entry points named by vector_entry_point(): touch_v0_vector, ... (gym
+# loads a "module:function" string, which keeps the specs JSON-serialisable).
+for _env_id in ENVS:
+    globals()[vector_entry_point(_env_id).split(":")[1]] = functools.partial(
+        make_vector_env, _env_id
+    )
+del _env_id
 
 
 def make_vec(
@@ -155,14 +164,7 @@ def make_vec(
     """
     vk: dict[str, Any] = {"autoreset_mode": declared_autoreset_mode(env_id)}
     if vectorization_mode == "async":
-        # affsim's renderers are fork-safe (affsim.sim.gl), but a forked worker still
-        # inherits the rest of the parent (torch's or OpenMP's threads, a GL context made
-        # outside affsim, large caches); spawned workers start clean, at the price of
-        # importing affsim once each.
-        vk["context"] = "spawn"
-        # Observations by pipe, as the figures in benchmarks/RESULTS.md were measured
-        # (shared memory is correct too: see InstructionText).
-        vk["shared_memory"] = False
+        vk.update(ASYNC_VECTOR_KWARGS)
     vk.update(vector_kwargs or {})
     if vectorization_mode == "async":
         # gym.make_vec's own AsyncVectorEnv gives a bare pipe error when a worker dies

@@ -16,8 +16,9 @@ import pytest
 import affsim
 from affsim.cli import _parser, main
 from affsim.dataset.build import BuildConfig, build
-from affsim.envs.commands import ENV_IDS, EVAL_ENV_IDS
-from affsim.envs.registration import ENV_IDS as REGISTERED
+from affsim.envs.registration import ENV_IDS
+from affsim.envs.registration import ENVS as REGISTERED
+from affsim.envs.registration import ONE_STEP_ENV_IDS as EVAL_ENV_IDS
 
 SMALL = json.dumps({"categories": ["Mug", "Knife"], "n_points": 256, "n_cameras": 1})
 ENV = {**os.environ, "HF_HUB_OFFLINE": "1", "MUJOCO_GL": "egl", "OMP_NUM_THREADS": "1"}

@@ -134,7 +134,7 @@ def test_plain_make_vec_keeps_a_multi_step_envs_mode_and_time_limit() -> None:
     assert venv.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
     assert (
         venv.envs[0].spec.max_episode_steps
-        == registration.MAX_EPISODE_STEPS["affsim/GraspControl-v0"]
+        == registration.ENVS["affsim/GraspControl-v0"].max_episode_steps
     )
     venv.close()
 
