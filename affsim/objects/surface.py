@@ -21,6 +21,7 @@ import trimesh
 
 PROBE = 1.0e-3  # m: how far outside a face the emptiness test looks
 DEPTH = 2.5e-4  # m: a probe this deep inside a piece marks the face hidden
+PLANE_BLOCK = 16  # a piece's face planes tested at a time (see _inside_planes)
 
 
 def bisect_to_size(triangles: np.ndarray, max_edge: float, max_faces: int = 400_000) -> np.ndarray:
@@ -74,15 +75,46 @@ def hidden_mask(
     """(f,) bool: faces whose outside (``probe`` along ``normals``) is solid."""
     q = centers + probe * normals
     hidden = np.zeros(len(q), dtype=bool)
+    if len(q) == 0:
+        return hidden
+    # Why sorted: each piece's box holds a few hundred of the ~20k probes, and
+    # a binary search along the box's thinnest axis finds them without testing
+    # every probe against every piece (that test was most of a fresh object's
+    # first sample).
+    orders = np.ascontiguousarray(np.argsort(q, axis=0, kind="stable").T)  # (3, f)
+    coords = np.ascontiguousarray(np.take_along_axis(q, orders.T, axis=0).T)  # sorted per axis
     for piece in pieces:
         lo, hi = piece.bounds
-        cand = np.flatnonzero(np.all((q > lo + depth) & (q < hi - depth), axis=1) & ~hidden)
+        ax = int(np.argmin(hi - lo))
+        # probes with lo + depth < q[ax] < hi - depth, then the same test on the other axes
+        near = orders[ax][
+            np.searchsorted(coords[ax], lo[ax] + depth, side="right") : np.searchsorted(
+                coords[ax], hi[ax] - depth, side="left"
+            )
+        ]
+        if len(near) == 0:
+            continue
+        inside = np.all((q[near] > lo + depth) & (q[near] < hi - depth), axis=1)
+        cand = near[inside & ~hidden[near]]
         if len(cand) == 0:
             continue
-        n, d = _piece_planes(piece)
-        signed = (q[cand] @ n.T - d[None, :]).max(axis=1)
-        hidden[cand[signed < -depth]] = True
+        hidden[_inside_planes(q, cand, *_piece_planes(piece), depth)] = True
     return hidden
+
+
+def _inside_planes(
+    q: np.ndarray, cand: np.ndarray, n: np.ndarray, d: np.ndarray, depth: float
+) -> np.ndarray:
+    """The candidates (indices into q) deeper than ``depth`` behind every plane
+    (n (P, 3), offsets d (P,)).  Planes go in blocks, and a candidate in front of
+    one block is dropped: most probes near a piece are outside it, and the first
+    block already rules them out."""
+    for s in range(0, len(n), PLANE_BLOCK):
+        if len(cand) == 0:
+            break
+        signed = (q[cand] @ n[s : s + PLANE_BLOCK].T - d[None, s : s + PLANE_BLOCK]).max(axis=1)
+        cand = cand[signed < -depth]
+    return cand
 
 
 def visible_surface(
@@ -113,10 +145,14 @@ def visible_surface(
             keep = length[:, 0] > 0
             fine, fn = fine[keep], fn[keep] / length[keep]
             t, n = fine, fn
-        hid = hidden_mask(t.mean(axis=1), n, pieces)
-        if hid.all():
-            hid[:] = False
-        tris.append(t[~hid])
-        norms.append(n[~hid])
-        owner.append(np.full(int((~hid).sum()), i, dtype=np.int32))
-    return np.concatenate(tris), np.concatenate(norms), np.concatenate(owner)
+        tris.append(t)
+        norms.append(n)
+        owner.append(np.full(len(t), i, dtype=np.int32))
+    t, n, pid = np.concatenate(tris), np.concatenate(norms), np.concatenate(owner)
+    # One test for every part's faces (a face's visibility does not depend on its part).
+    hid = hidden_mask(t.mean(axis=1), n, pieces)
+    for i in range(len(meshes)):
+        own = pid == i
+        if own.any() and hid[own].all():
+            hid[own] = False  # a part that would lose every face keeps them all
+    return t[~hid], n[~hid], pid[~hid]
