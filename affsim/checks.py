@@ -135,11 +135,13 @@ def check_scores(
         raise ValueError(f"{subject} must be floats in [0, 1], got dtype {s.dtype}")
     s = s.astype(dtype)
     if s.size:
-        finite = s[np.isfinite(s)]
-        lo, hi = (finite.min(), finite.max()) if finite.size else (np.nan, np.nan)
-        if finite.size < s.size or lo < -tolerance or hi > 1.0 + tolerance:
-            bad = s.size - finite.size
-            got = f"range [{lo}, {hi}]" if finite.size else "no finite value"
+        finite = np.isfinite(s)
+        all_finite = bool(finite.all())
+        lo, hi = (s.min(), s.max()) if all_finite else (None, None)
+        if not all_finite or lo < -tolerance or hi > 1.0 + tolerance:
+            good = s[finite]
+            got = f"range [{good.min()}, {good.max()}]" if good.size else "no finite value"
+            bad = s.size - good.size
             raise ValueError(
                 f"{subject} must be finite and in [0, 1], got {got}"
                 + (f" and {bad} NaN or inf values" if bad else "")
