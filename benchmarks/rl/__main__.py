@@ -1,0 +1,5 @@
+"""``python -m affsim.benchmarks.rl``."""
+
+from affsim.benchmarks.rl import main
+
+main()
