@@ -1,4 +1,9 @@
-"""Gymnasium citizenship: check_env, determinism, pickling, spaces, info, render."""
+"""Gymnasium citizenship: check_env, determinism, pickling, spaces, info, render.
+
+Parametrised over every registered id (:data:`affsim.envs.ENV_IDS`), as
+Gymnasium's own tests loop over its registry; what holds only for one-step
+episodes over :data:`affsim.envs.registration.ONE_STEP_ENV_IDS`.
+"""
 
 from __future__ import annotations
 
@@ -14,9 +19,26 @@ from env_fixtures import SMALL, make
 from gymnasium.envs.registration import EnvSpec
 from gymnasium.utils.env_checker import check_env, data_equivalence
 
+from affsim.envs import ENV_IDS
+from affsim.envs.registration import ENVS, ONE_STEP_ENV_IDS
+
+every_id = pytest.mark.parametrize("env_id", ENV_IDS)
+
 
 def test_ids_are_registered() -> None:
     assert {"affsim/Touch-v0", "affsim/Grasp-v0"} <= set(gym.registry)
+    assert set(ENV_IDS) <= set(gym.registry) and len(set(ENV_IDS)) == len(ENV_IDS)
+    assert {"affsim/Touch-v0", "affsim/Grasp-v0", "affsim/Touch-v1"} <= set(ONE_STEP_ENV_IDS)
+
+
+@every_id
+def test_registration_is_the_table_row(env_id: str) -> None:
+    spec, entry = gym.spec(env_id), ENVS[env_id]
+    assert spec.entry_point == entry.entry_point and spec.kwargs == dict(entry.kwargs)
+    assert spec.max_episode_steps == entry.max_episode_steps
+    assert (entry.max_episode_steps is None) == (env_id in ONE_STEP_ENV_IDS)
+    creator = gym.envs.registration.load_env_creator(spec.vector_entry_point)
+    assert creator.args == (env_id,)  # the vector entry point builds this very id
 
 
 def test_module_prefix_registers_without_import() -> None:
@@ -29,6 +51,7 @@ def test_module_prefix_registers_without_import() -> None:
     assert "GraspEnv (8,)" in out.stdout
 
 
+@every_id
 def test_spec_kwargs_are_json(env_id: str) -> None:
     env = make(env_id, elevation=[30, 60])
     spec = EnvSpec.from_json(env.spec.to_json())
@@ -36,6 +59,7 @@ def test_spec_kwargs_are_json(env_id: str) -> None:
     assert type(spec.make().unwrapped) is type(env.unwrapped)
 
 
+@every_id
 def test_check_env(env_id: str) -> None:
     env = make(env_id, render_mode="rgb_array", render_width=160, render_height=120)
     with warnings.catch_warnings():
@@ -50,6 +74,7 @@ def _episode(env: gym.Env, seed: int, action: np.ndarray):
     return obs, info, env.step(action)
 
 
+@every_id
 def test_seeded_episodes_are_identical(env_id: str) -> None:
     env = make(env_id)
     action = env.action_space.sample()
@@ -63,6 +88,7 @@ def test_seeded_episodes_are_identical(env_id: str) -> None:
     assert not np.array_equal(obs_c["points"], obs_a["points"])
 
 
+@every_id
 def test_env_pickles_mid_episode(env_id: str) -> None:
     env = make(env_id).unwrapped
     env.reset(seed=3)
@@ -74,6 +100,7 @@ def test_env_pickles_mid_episode(env_id: str) -> None:
     clone.close()
 
 
+@every_id
 def test_observation_and_info(env_id: str) -> None:
     env = make(env_id, observe_rgb=True, observe_depth=True, observe_normals=True)
     obs, info = env.reset(seed=0)
@@ -89,6 +116,7 @@ def test_observation_and_info(env_id: str) -> None:
     assert "gt_mask" not in obs and "affordance" not in obs
 
 
+@pytest.mark.parametrize("env_id", ONE_STEP_ENV_IDS)
 def test_step_info_and_one_step_episodes(env_id: str) -> None:
     env = make(env_id).unwrapped
     with pytest.raises(gym.error.ResetNeeded):
