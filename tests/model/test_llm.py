@@ -21,8 +21,8 @@ import torch
 import torch.nn.functional as F
 
 from affsim.model import llm
-from affsim.model.llm import cache as llm_cache
 from affsim.model.llm import AFF_TOKEN, ANSWER, LlmBundle, LlmConfig, load_llm
+from affsim.model.llm import cache as llm_cache
 
 # ---------------------------------------------------------------------- helpers
 
