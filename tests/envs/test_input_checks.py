@@ -8,10 +8,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from affsim import envs  # noqa: F401  (registers the ids)
+from affsim.envs import ENV_IDS
 from affsim.envs.grasp_control import ControlConfig
 
-ALL_IDS = ("affsim/Touch-v0", "affsim/Grasp-v0", "affsim/GraspControl-v0")
+ALL_IDS = ENV_IDS  # every registered id (importing affsim.envs registers them)
 
 
 @pytest.mark.parametrize("env_id", ALL_IDS)
