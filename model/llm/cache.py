@@ -1,5 +1,5 @@
 """The SmolLM2 weights, de-quantised from the offline wheel's GGUF file once and
-cached as an ordinary Hugging Face folder (``$AFFSIM_CACHE``, default
+cached as an ordinary Hugging Face folder (``$AFFSIM_CACHE_DIR``, default
 ``~/.cache/affsim``, at ``llm/smollm2-135m-instruct-<hash>/``); later loads read
 that folder in well under a second.  The tiny test backend needs only the
 tokenizer, cached on its own at ``llm/smollm2-135m-instruct-<hash>-tokenizer/``
@@ -18,7 +18,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from affsim.io import make_temp_dir
+from affsim.io import cache_dir, make_temp_dir
 
 logger = logging.getLogger(__name__)
 
@@ -32,9 +32,9 @@ _STALE_TEMP_S = 3600.0
 
 
 def cache_root() -> Path:
-    """The affsim cache folder: ``$AFFSIM_CACHE`` or ``~/.cache/affsim``."""
-    env = os.environ.get("AFFSIM_CACHE")
-    return Path(env).expanduser() if env else Path.home() / ".cache" / "affsim"
+    """The affsim cache folder (:func:`affsim.io.cache_dir`: ``$AFFSIM_CACHE_DIR``,
+    default ``~/.cache/affsim``)."""
+    return cache_dir()
 
 
 def smollm2_gguf_path() -> Path:
