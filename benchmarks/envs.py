@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -89,33 +90,84 @@ def vectorised(env_id: str, episodes: int, workers: int, kwargs: dict[str, Any])
     return len(range(0, episodes, workers)) * workers / dt
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--episodes", type=int, default=40, help="timed episodes per measurement")
-    p.add_argument("--workers", type=int, default=2)
-    a = p.parse_args()
+@dataclass(frozen=True)
+class EnvsBenchConfig:
+    """``python -m affsim.benchmarks.envs``."""
+
+    episodes: int = 40  # timed episodes per measurement
+    workers: int = 2  # vector-env workers
+
+    def __post_init__(self) -> None:
+        if self.episodes < 1 or self.workers < 1:
+            raise ValueError(f"episodes and workers must be >= 1, got {self}")
+
+    @property
+    def command(self) -> str:
+        return (
+            f"python -m affsim.benchmarks.envs --episodes {self.episodes} --workers {self.workers}"
+        )
+
+
+@dataclass(frozen=True)
+class EnvsBenchRow:
+    """Episodes per second of one env and setting, in one process and vectorised."""
+
+    env_id: str
+    setting: str
+    one_process: float
+    vectorised: float
+
+    @property
+    def ratio(self) -> float:
+        return self.vectorised / self.one_process
+
+
+def run(cfg: EnvsBenchConfig, *, verbose: bool = True) -> list[EnvsBenchRow]:
+    """Time every env id of :data:`ENV_IDS` in every setting of :data:`SETTINGS`."""
     rows = []
     for env_id in ENV_IDS:
         for name, kwargs in SETTINGS.items():
-            one = single_process(env_id, a.episodes, kwargs)
-            vec = vectorised(env_id, a.episodes, a.workers, kwargs)
-            rows.append((env_id, name, one, vec, vec / one))
-            print(f"{env_id:18s} {name:15s} 1 proc {one:6.2f}/s  async({a.workers}) {vec:6.2f}/s")
+            one = single_process(env_id, cfg.episodes, kwargs)
+            vec = vectorised(env_id, cfg.episodes, cfg.workers, kwargs)
+            rows.append(EnvsBenchRow(env_id, name, one, vec))
+            if verbose:
+                print(
+                    f"{env_id:18s} {name:15s} 1 proc {one:6.2f}/s  async({cfg.workers}) {vec:6.2f}/s"
+                )
+    return rows
+
+
+def report(cfg: EnvsBenchConfig, rows: list[EnvsBenchRow]) -> str:
+    """The RESULTS.md body."""
     lines = [
-        f"| env | objects | 1 process (episodes/s) | AsyncVectorEnv({a.workers}) (episodes/s) | ratio |",
+        f"| env | objects | 1 process (episodes/s) | AsyncVectorEnv({cfg.workers}) (episodes/s) | ratio |",
         "|---|---|---:|---:|---:|",
     ]
-    lines += [f"| {e} | {n} | {o:.2f} | {v:.2f} | {r:.2f}x |" for e, n, o, v, r in rows]
-    body = (
+    lines += [
+        f"| {r.env_id} | {r.setting} | {r.one_process:.2f} | {r.vectorised:.2f} | {r.ratio:.2f}x |"
+        for r in rows
+    ]
+    return (
         f"One episode = reset(seed=i) + one step with a random action from default_rng(i), the same episodes in both modes; default kwargs ({_DEFAULTS.n_points} points, "
-        f"{_DEFAULTS.n_cameras} cameras, all categories of the task); {a.episodes} timed episodes per cell after "
+        f"{_DEFAULTS.n_cameras} cameras, all categories of the task); {cfg.episodes} timed episodes per cell after "
         f"warm-up; 'cached objects' is Mugs with `objects_per_split=4`, all cached. "
         "Measured on an otherwise idle machine (rendering is software EGL on the same "
         "2 cores, so load from other processes lowers the ratio).\n\n" + "\n".join(lines)
     )
+
+
+def main(argv: list[str] | None = None) -> None:
+    d = EnvsBenchConfig()
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument(
+        "--episodes", type=int, default=d.episodes, help="timed episodes per measurement"
+    )
+    p.add_argument("--workers", type=int, default=d.workers, help="vector-env workers")
+    a = p.parse_args(argv)
+    cfg = EnvsBenchConfig(episodes=a.episodes, workers=a.workers)
+    body = report(cfg, run(cfg))
     print(body)
-    cmd = f"python -m affsim.benchmarks.envs --episodes {a.episodes} --workers {a.workers}"
-    update_section("envs", "Environments: episodes per second", cmd, body)
+    update_section("envs", "Environments: episodes per second", cfg.command, body)
 
 
 if __name__ == "__main__":

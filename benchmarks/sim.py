@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -96,23 +97,47 @@ def step_rates(scene: Scene, n: int = 2000) -> tuple[float, float]:
     return raw_rate, grasp_rate
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--repeats", type=int, default=5)
-    a = p.parse_args()
+@dataclass(frozen=True)
+class SimBenchConfig:
+    """``python -m affsim.benchmarks.sim``."""
+
+    repeats: int = 5  # timed observations, grasps and touches per measure
+
+    def __post_init__(self) -> None:
+        if self.repeats < 1:
+            raise ValueError(f"repeats must be >= 1, got {self.repeats}")
+
+
+@dataclass(frozen=True)
+class SimBenchResult:
+    """What one run measured (rates in steps/s, times in ms, slip in m)."""
+
+    raw_steps_per_s: float
+    grasp_steps_per_s: float
+    view_ms: float
+    view_fps_ms: float
+    observation_ms: float
+    grasp_ms: float
+    touch_ms: float
+    slips: tuple[float, ...]  # per lifted mug
+    pivots: tuple[float, ...]  # degrees, per lifted mug
+
+
+def run(cfg: SimBenchConfig) -> SimBenchResult:
+    """Measure every figure of the module docstring on a Mug (seed 3)."""
     scene = Scene(make_object("Mug", 3))
     scene.place_object(np.zeros(3), 0.4)
     raw, inside = step_rates(scene)
 
     rng = np.random.default_rng(0)
 
-    def ms_per_observation(cfg: CameraConfig) -> float:
-        sensor = PointCloudSensor(cfg)
+    def ms_per_observation(camera: CameraConfig) -> float:
+        sensor = PointCloudSensor(camera)
         sensor.observe(scene, rng)  # renderer start-up is not a per-view cost
         t = time.perf_counter()
-        for _ in range(a.repeats):
+        for _ in range(cfg.repeats):
             sensor.observe(scene, rng)
-        return 1e3 * (time.perf_counter() - t) / a.repeats
+        return 1e3 * (time.perf_counter() - t) / cfg.repeats
 
     view_ms = ms_per_observation(CameraConfig(n_cameras=1))
     view_fps_ms = ms_per_observation(CameraConfig(n_cameras=1, sampler="fps"))
@@ -120,7 +145,7 @@ def main() -> None:
 
     start = scene.state()
     grasp_ms, touch_ms = [], []
-    for _ in range(a.repeats):
+    for _ in range(cfg.repeats):
         scene.set_state(start)
         t = time.perf_counter()
         grasp(scene, handle_pose(scene))
@@ -130,22 +155,36 @@ def main() -> None:
         touch(scene, np.array([0.0, 0.0, 0.3]), np.array([0.0, 0.0, -1.0]))
         touch_ms.append(1e3 * (time.perf_counter() - t))
     held = [s for s in hold_slip(range(10)) if np.isfinite(s[0])]
-    ok = [s for s, _ in held]
-    angles = [a for _, a in held]
-    md = "\n".join(
+    return SimBenchResult(
+        raw,
+        inside,
+        view_ms,
+        view_fps_ms,
+        obs_ms,
+        float(np.mean(grasp_ms)),
+        float(np.mean(touch_ms)),
+        tuple(s for s, _ in held),
+        tuple(a for _, a in held),
+    )
+
+
+def report(r: SimBenchResult) -> str:
+    """The RESULTS.md body."""
+    ok, angles = r.slips, r.pivots
+    return "\n".join(
         [
             "Mug (seed 3) on the table; one process.",
             "",
             "| measure | value |",
             "|---|---:|",
-            f"| raw `mj_step` steps/s | {raw:,.0f} |",
-            f"| steps/s inside `grasp()` | {inside:,.0f} |",
-            f"| ratio inside / raw | {inside / raw:.2f} |",
-            f"| ms per point-cloud view (320x240, 1 camera, 2048 points, voxel resampling) | {view_ms:.1f} |",
-            f"| ms per point-cloud view, farthest-point resampling | {view_fps_ms:.1f} |",
-            f"| ms per fused observation (3 cameras, 2048 points, voxel) | {obs_ms:.1f} |",
-            f"| ms per grasp (approach, close, lift 10 cm, hold 1 s) | {np.mean(grasp_ms):.0f} |",
-            f"| ms per touch | {np.mean(touch_ms):.1f} |",
+            f"| raw `mj_step` steps/s | {r.raw_steps_per_s:,.0f} |",
+            f"| steps/s inside `grasp()` | {r.grasp_steps_per_s:,.0f} |",
+            f"| ratio inside / raw | {r.grasp_steps_per_s / r.raw_steps_per_s:.2f} |",
+            f"| ms per point-cloud view (320x240, 1 camera, 2048 points, voxel resampling) | {r.view_ms:.1f} |",
+            f"| ms per point-cloud view, farthest-point resampling | {r.view_fps_ms:.1f} |",
+            f"| ms per fused observation (3 cameras, 2048 points, voxel) | {r.observation_ms:.1f} |",
+            f"| ms per grasp (approach, close, lift 10 cm, hold 1 s) | {r.grasp_ms:.0f} |",
+            f"| ms per touch | {r.touch_ms:.1f} |",
             f"| handle grasps that lifted (of 10 mugs) | {len(ok)} |",
             f"| slip at the grasped point over a 3 s hold, max over mugs (m) | {max(ok):.5f} |",
             f"| slip at the grasped point, mean (m) | {np.mean(ok):.5f} |",
@@ -153,11 +192,19 @@ def main() -> None:
             f"| pivot about the grasp during the hold, max / mean (deg) | {max(angles):.1f} / {np.mean(angles):.1f} |",
         ]
     )
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--repeats", type=int, default=SimBenchConfig.repeats, help="timed repeats")
+    a = p.parse_args(argv)
+    cfg = SimBenchConfig(repeats=a.repeats)
+    md = report(run(cfg))
     print(md)
     update_section(
         "sim",
         "Simulation core: speed and hold stability",
-        f"python -m affsim.benchmarks.sim --repeats {a.repeats}",
+        f"python -m affsim.benchmarks.sim --repeats {cfg.repeats}",
         md,
     )
 
