@@ -1,6 +1,7 @@
 """Oracle validation: ground-truth regions on partial-view clouds -> physical success.
 
-Run: ``python -m affsim.benchmarks.oracle [--grasp-seeds 50] [--touch-seeds 20] [--workers 2]``.
+Run: ``python -m affsim.benchmarks.oracle [--grasp-seeds 50] [--touch-seeds 20] [--workers 2]``
+(or ``run(OracleConfig(...)) -> OracleResult`` from Python).
 
 For each episode an object is placed at a random pose on the table, observed
 by the point-cloud sensor (3 cameras in the upper hemisphere: a partial view),
@@ -33,7 +34,8 @@ from tqdm import tqdm
 
 from affsim import vocab
 from affsim.benchmarks.results import update_section
-from affsim.envs.config import EnvConfig
+from affsim.envs.config import GRASP_PAIRS, EnvConfig
+from affsim.envs.episodes import place_and_observe, region_points
 from affsim.io import write_json
 from affsim.objects import make_object
 from affsim.sim.planner import plan_grasps, plan_touch
@@ -42,23 +44,12 @@ from affsim.sim.scene import Scene
 from affsim.sim.scoring import score_grasp, score_touch, wilson_interval
 from affsim.sim.sensors import PointCloudSensor
 
-# The liftable categories and their grasp-type affordances.
-GRASP_PAIRS: dict[str, tuple[str, ...]] = {
-    "Mug": ("grasp", "wrap_grasp"),
-    "Bottle": ("grasp", "wrap_grasp"),
-    "Knife": ("grasp",),
-    "Scissors": ("grasp",),
-    "Bowl": ("wrap_grasp",),
-    "Vase": ("wrap_grasp",),
-    "Bag": ("grasp", "lift"),
-    "Hat": ("grasp",),
-    "Earphone": ("grasp",),
-}
 GRASP_BAR, TOUCH_BAR = 0.90, 0.95
 # The envs' default sensor (3 cameras at 25-70 degrees, 4096 points), so the
 # oracle validates what Grasp-v0 and Touch-v0 observe.  At 2048 points a 45 cm
 # bag's 5-12 mm straps got too few points for antipodal pairs.
 CAMERAS = EnvConfig().camera_config()
+PLACEMENT_RANGE = EnvConfig().placement_range  # m: the envs' default, 5 cm
 
 
 @dataclass(frozen=True)
@@ -80,7 +71,12 @@ REDRAW_STRIDE = 100_000  # object seed of redraw r: seed + r * REDRAW_STRIDE
 
 
 def _setup(ep: Episode) -> tuple[Scene, np.random.Generator, np.ndarray, object, int]:
-    """Scene, rng, ground-truth scores, cloud and the number of redraws of one episode."""
+    """Scene, rng, ground-truth scores, cloud and the number of redraws of one episode.
+
+    Placed and observed as the envs' episodes are
+    (:func:`affsim.envs.episodes.place_and_observe`), from a generator of the
+    episode's own (seed, category, affordance, redraw).
+    """
     aff = vocab.AFFORDANCE_INDEX[ep.affordance]
     for redraw in range(MAX_REDRAWS + 1):
         obj = make_object(ep.category, ep.seed + redraw * REDRAW_STRIDE)
@@ -90,12 +86,9 @@ def _setup(ep: Episode) -> tuple[Scene, np.random.Generator, np.ndarray, object,
             else [ep.seed, vocab.CATEGORY_INDEX[ep.category], aff]
         )
         scene = Scene(obj)
-        scene.place_object(
-            np.r_[rng.uniform(-0.05, 0.05, 2), 0.0], float(rng.uniform(0, 2 * np.pi))
-        )
-        cloud = PointCloudSensor(CAMERAS).observe(scene, rng)
+        _, _, cloud = place_and_observe(scene, rng, PLACEMENT_RANGE, PointCloudSensor(CAMERAS))
         scores = cloud.labels[:, aff].astype(np.float32)
-        if (scores >= 0.5).sum() >= MIN_VISIBLE_POINTS:
+        if region_points(cloud, ep.affordance) >= MIN_VISIBLE_POINTS:
             break
     return scene, rng, scores, cloud, redraw
 
@@ -188,79 +181,150 @@ def _table(records: list[dict], task: str, bar: float, by_affordance: bool) -> t
     return "\n".join(lines), all_ok
 
 
-def main() -> None:
+TASKS = ("both", "grasp", "touch")
+
+
+@dataclass(frozen=True)
+class OracleConfig:
+    """``python -m affsim.benchmarks.oracle``."""
+
+    grasp_seeds: int = 50  # episodes per grasp (category, affordance); 0 with tasks="touch"
+    touch_seeds: int = 20  # episodes per touch (category, affordance); 0 with tasks="grasp"
+    workers: int = 2  # worker processes
+    categories: tuple[str, ...] = ()  # () = every category
+    out: Path | None = None  # the records' JSON (None: reports/oracle[-TASK].json)
+    # "both", or one task alone (its own RESULTS section: oracle-grasp / oracle-touch)
+    tasks: str = "both"
+
+    def __post_init__(self) -> None:
+        if self.tasks not in TASKS:
+            raise ValueError(f"tasks must be one of {TASKS}, got {self.tasks!r}")
+        if self.grasp_seeds < 0 or self.touch_seeds < 0 or self.workers < 1:
+            raise ValueError(f"seeds must be >= 0 and workers >= 1, got {self}")
+        if self.tasks == "grasp":
+            object.__setattr__(self, "touch_seeds", 0)
+        elif self.tasks == "touch":
+            object.__setattr__(self, "grasp_seeds", 0)
+        if self.out is None:
+            name = "oracle.json" if self.tasks == "both" else f"oracle-{self.tasks}.json"
+            object.__setattr__(self, "out", Path("reports") / name)
+
+    @property
+    def command(self) -> str:
+        """The command line that reproduces this run (for the RESULTS section)."""
+        if self.tasks == "both":
+            cmd = (
+                f"python -m affsim.benchmarks.oracle --grasp-seeds {self.grasp_seeds} "
+                f"--touch-seeds {self.touch_seeds} --workers {self.workers}"
+            )
+        else:
+            cmd = (
+                f"python -m affsim.benchmarks.oracle --tasks {self.tasks} --workers {self.workers}"
+                + (
+                    f" --grasp-seeds {self.grasp_seeds}"
+                    if self.tasks == "grasp"
+                    else f" --touch-seeds {self.touch_seeds}"
+                )
+            )
+        if self.categories:
+            cmd += f" --categories {','.join(self.categories)}"
+        return cmd
+
+    @property
+    def section(self) -> tuple[str, str]:
+        """The RESULTS section's (name, title)."""
+        return {
+            "both": ("oracle", "Oracle validation: ground-truth regions, partial views, physics"),
+            "grasp": ("oracle-grasp", "Oracle validation, grasps alone"),
+            "touch": ("oracle-touch", "Oracle validation, touches alone"),
+        }[self.tasks]
+
+
+@dataclass(frozen=True)
+class OracleResult:
+    """The per-episode records and their tables."""
+
+    records: list[dict]
+    grasp_table: str
+    grasp_ok: bool | None  # every category meets GRASP_BAR (None: no grasp episodes)
+    touch_table: str
+    touch_ok: bool | None  # every pair meets TOUCH_BAR (None: no touch episodes)
+    body: str  # the RESULTS section's text
+
+    @property
+    def bars(self) -> dict[str, bool | None]:
+        """Whether each task's bar is met (None: the task did not run)."""
+        return {"grasp_bar_met": self.grasp_ok, "touch_bar_met": self.touch_ok}
+
+
+def run(cfg: OracleConfig, *, progress: bool = True) -> OracleResult:
+    """Run every episode of ``cfg`` in worker processes; write the records to ``cfg.out``."""
+    cats = cfg.categories or vocab.CATEGORIES
+    eps = episodes(cfg.grasp_seeds, cfg.touch_seeds, cats)
+    ctx = multiprocessing.get_context("spawn")
+    with ctx.Pool(cfg.workers) as pool:
+        records = list(
+            tqdm(
+                pool.imap(run_episode, eps, chunksize=4),
+                total=len(eps),
+                desc="oracle episodes",
+                disable=not progress,
+            )
+        )
+    write_json(cfg.out, records)
+    g_md, g_ok = _table(records, "grasp", GRASP_BAR, by_affordance=False)
+    t_md, t_ok = _table(records, "touch", TOUCH_BAR, by_affordance=True)
+    parts = []
+    if cfg.grasp_seeds:
+        parts.append(
+            f"Grasp: {cfg.grasp_seeds} seeds per (category, affordance); bar {GRASP_BAR:.0%} per "
+            f"category ({'met' if g_ok else 'NOT met everywhere'}).\n\n{g_md}"
+        )
+    if cfg.touch_seeds:
+        parts.append(
+            f"Touch: {cfg.touch_seeds} seeds per (category, affordance); bar {TOUCH_BAR:.0%} per "
+            f"pair ({'met' if t_ok else 'NOT met everywhere'}).\n\n{t_md}"
+        )
+    body = "\n\n".join([*parts, f"Per-episode records: `{cfg.out}`."])
+    return OracleResult(
+        records=records,
+        grasp_table=g_md,
+        grasp_ok=g_ok if cfg.grasp_seeds else None,
+        touch_table=t_md,
+        touch_ok=t_ok if cfg.touch_seeds else None,
+        body=body,
+    )
+
+
+def main(argv: list[str] | None = None) -> None:
+    d = OracleConfig()
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--grasp-seeds", type=int, default=50)
-    p.add_argument("--touch-seeds", type=int, default=20)
-    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--grasp-seeds", type=int, default=d.grasp_seeds)
+    p.add_argument("--touch-seeds", type=int, default=d.touch_seeds)
+    p.add_argument("--workers", type=int, default=d.workers)
     p.add_argument("--categories", default="", help="comma list (default: all)")
     p.add_argument(
         "--out", type=Path, default=None, help="records (default reports/oracle[-TASK].json)"
     )
     p.add_argument(
         "--tasks",
-        choices=("both", "grasp", "touch"),
+        choices=TASKS,
         default="both",
         help="one task alone writes its own RESULTS section (oracle-grasp / oracle-touch)",
     )
-    a = p.parse_args()
-    cats = tuple(c for c in a.categories.split(",") if c) or vocab.CATEGORIES
-    if a.tasks == "grasp":
-        a.touch_seeds = 0
-    elif a.tasks == "touch":
-        a.grasp_seeds = 0
-    if a.out is None:
-        a.out = Path(
-            "reports/oracle.json" if a.tasks == "both" else f"reports/oracle-{a.tasks}.json"
-        )
-    eps = episodes(a.grasp_seeds, a.touch_seeds, cats)
-    ctx = multiprocessing.get_context("spawn")
-    with ctx.Pool(a.workers) as pool:
-        records = list(
-            tqdm(pool.imap(run_episode, eps, chunksize=4), total=len(eps), desc="oracle episodes")
-        )
-    write_json(a.out, records)
-    g_md, g_ok = _table(records, "grasp", GRASP_BAR, by_affordance=False)
-    t_md, t_ok = _table(records, "touch", TOUCH_BAR, by_affordance=True)
-    parts = []
-    if a.grasp_seeds:
-        parts.append(
-            f"Grasp: {a.grasp_seeds} seeds per (category, affordance); bar {GRASP_BAR:.0%} per "
-            f"category ({'met' if g_ok else 'NOT met everywhere'}).\n\n{g_md}"
-        )
-    if a.touch_seeds:
-        parts.append(
-            f"Touch: {a.touch_seeds} seeds per (category, affordance); bar {TOUCH_BAR:.0%} per "
-            f"pair ({'met' if t_ok else 'NOT met everywhere'}).\n\n{t_md}"
-        )
-    body = "\n\n".join([*parts, f"Per-episode records: `{a.out}`."])
-    print(body)
-    cmd = (
-        f"python -m affsim.benchmarks.oracle --grasp-seeds {a.grasp_seeds} "
-        f"--touch-seeds {a.touch_seeds} --workers {a.workers}"
+    a = p.parse_args(argv)
+    cfg = OracleConfig(
+        grasp_seeds=a.grasp_seeds,
+        touch_seeds=a.touch_seeds,
+        workers=a.workers,
+        categories=tuple(c for c in a.categories.split(",") if c),
+        out=a.out,
+        tasks=a.tasks,
     )
-    if a.tasks != "both":
-        cmd = f"python -m affsim.benchmarks.oracle --tasks {a.tasks} --workers {a.workers}" + (
-            f" --grasp-seeds {a.grasp_seeds}"
-            if a.tasks == "grasp"
-            else f" --touch-seeds {a.touch_seeds}"
-        )
-    if a.categories:
-        cmd += f" --categories {a.categories}"
-    name, title = {
-        "both": ("oracle", "Oracle validation: ground-truth regions, partial views, physics"),
-        "grasp": ("oracle-grasp", "Oracle validation, grasps alone"),
-        "touch": ("oracle-touch", "Oracle validation, touches alone"),
-    }[a.tasks]
-    update_section(name, title, cmd, body)
-    print(
-        json.dumps(
-            {
-                "grasp_bar_met": g_ok if a.grasp_seeds else None,
-                "touch_bar_met": t_ok if a.touch_seeds else None,
-            }
-        )
-    )
+    result = run(cfg)
+    print(result.body)
+    update_section(*cfg.section, cfg.command, result.body)
+    print(json.dumps(result.bars))
 
 
 if __name__ == "__main__":

@@ -41,8 +41,8 @@ MAX_TOUCH_DISTANCE = 0.5  # m: the most touch_standoff and touch_reach may each 
 
 # Touch: every (category, affordance) pair 3D AffordanceNet annotates.
 TOUCH_PAIRS: MappingProxyType[str, tuple[str, ...]] = vocab.CATEGORY_AFFORDANCES
-# Grasp: the liftable categories and their grasp-type affordances (the same
-# table as the oracle validation benchmark).
+# Grasp: the liftable categories and their grasp-type affordances (the table the
+# oracle validation benchmark, benchmarks/oracle.py, runs too).
 GRASP_PAIRS: MappingProxyType[str, tuple[str, ...]] = MappingProxyType(
     {
         "Mug": ("grasp", "wrap_grasp"),

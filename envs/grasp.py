@@ -9,7 +9,8 @@ import numpy as np
 
 from affsim.envs import render as draw
 from affsim.envs.actions import GRASP_DIM, decode_grasp, encode_grasp
-from affsim.envs.base import AffordanceEnv, _Episode
+from affsim.envs.base import AffordanceEnv
+from affsim.envs.episodes import Episode
 from affsim.sim.grasp_pose import GraspPose
 from affsim.sim.primitives import GraspConfig, grasp
 from affsim.sim.scoring import score_grasp
@@ -116,7 +117,7 @@ class GraspEnv(AffordanceEnv):
         """The world-frame GraspPose of an action."""
         return decode_grasp(action, self.workspace, self.max_opening)
 
-    def _execute(self, action: np.ndarray, ep: _Episode) -> dict[str, Any]:
+    def _execute(self, action: np.ndarray, ep: Episode) -> dict[str, Any]:
         pose = decode_grasp(action, ep.workspace, self.max_opening)
         scene = ep.entry.scene
         res = grasp(scene, pose, self.grasp_config)
@@ -159,7 +160,7 @@ class GraspEnv(AffordanceEnv):
             "width": float(pose.width),
         }
 
-    def _draw_action(self, scn: mujoco.MjvScene, ep: _Episode) -> None:
+    def _draw_action(self, scn: mujoco.MjvScene, ep: Episode) -> None:
         o = ep.overlay
         if not o:
             return

@@ -17,7 +17,7 @@ from affsim import vocab
 from affsim.checks import check_bool, check_float
 from affsim.envs import render as draw
 from affsim.envs.actions import DOWN, check_action
-from affsim.envs.base import POINT_BOUND, AffordanceEnv, copy_obs
+from affsim.envs.base import POINT_BOUND, EpisodeEnv, copy_obs
 from affsim.envs.config import EnvConfig
 from affsim.envs.predictor import Predictor, check_scores
 from affsim.sim.grasp_pose import GripperSpec, pose_from_approach_yaw
@@ -147,7 +147,7 @@ def grasp_state(
     return result, score_grasp(result, affordance)
 
 
-class GraspControlEnv(AffordanceEnv):
+class GraspControlEnv(EpisodeEnv):
     """Grasp an object by the part a question asks for, one small gripper motion per step.
 
     ## Description

@@ -9,7 +9,8 @@ import numpy as np
 
 from affsim.envs import render as draw
 from affsim.envs.actions import TOUCH_DIM, decode_touch, encode_touch
-from affsim.envs.base import AffordanceEnv, _Episode
+from affsim.envs.base import AffordanceEnv
+from affsim.envs.episodes import Episode
 from affsim.sim.primitives import touch
 from affsim.sim.scoring import score_touch
 
@@ -130,7 +131,7 @@ class TouchEnv(AffordanceEnv):
         """(aimed point (3,), unit direction (3,)) in the world frame."""
         return decode_touch(action, self.workspace)
 
-    def _execute(self, action: np.ndarray, ep: _Episode) -> dict[str, Any]:
+    def _execute(self, action: np.ndarray, ep: Episode) -> dict[str, Any]:
         cfg = self.config
         point, direction = decode_touch(action, ep.workspace)
         start = point - cfg.touch_standoff * direction
@@ -168,7 +169,7 @@ class TouchEnv(AffordanceEnv):
             "start_blocked": res.start_blocked,
         }
 
-    def _draw_action(self, scn: mujoco.MjvScene, ep: _Episode) -> None:
+    def _draw_action(self, scn: mujoco.MjvScene, ep: Episode) -> None:
         o = ep.overlay
         if not o:
             return

@@ -2,7 +2,20 @@
 
 from __future__ import annotations
 
-from affsim.benchmarks.oracle import MIN_VISIBLE_POINTS, REDRAW_STRIDE, Episode, _setup, run_episode
+from pathlib import Path
+
+import pytest
+
+from affsim.benchmarks import oracle
+from affsim.benchmarks.oracle import (
+    MIN_VISIBLE_POINTS,
+    REDRAW_STRIDE,
+    Episode,
+    OracleConfig,
+    _setup,
+    run_episode,
+)
+from affsim.envs import config
 from affsim.objects import make_object
 
 
@@ -30,3 +43,20 @@ def test_oracle_touches_near_the_table_and_through_a_door_ajar_still_succeed() -
     for category, affordance in (("Knife", "stab"), ("Refrigerator", "contain")):
         rec = run_episode(Episode("touch", category, affordance, 1 if category == "Knife" else 0))
         assert rec["success"] and rec["start_blocked"] == "", (category, rec)
+
+
+def test_the_oracle_uses_the_envs_grasp_pairs() -> None:
+    assert oracle.GRASP_PAIRS is config.GRASP_PAIRS
+
+
+def test_oracle_config_is_what_the_cli_parsed() -> None:
+    cfg = OracleConfig(tasks="grasp", grasp_seeds=3, categories=("Mug", "Knife"))
+    assert cfg.touch_seeds == 0 and cfg.out == Path("reports/oracle-grasp.json")
+    assert cfg.command == (
+        "python -m affsim.benchmarks.oracle --tasks grasp --workers 2 --grasp-seeds 3"
+        " --categories Mug,Knife"
+    )
+    assert cfg.section[0] == "oracle-grasp"
+    assert OracleConfig().out == Path("reports/oracle.json")
+    with pytest.raises(ValueError, match="tasks"):
+        OracleConfig(tasks="push")
