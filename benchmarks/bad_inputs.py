@@ -814,8 +814,6 @@ def _checkpoint_cases() -> None:
         import torch
         from safetensors.torch import load_file, save_file
 
-        from affsim.model.checkpoint import _write_weights  # noqa: F401
-
         p = ck / "model.safetensors"
         st = load_file(str(p))
         k = next(k for k, v in st.items() if v.is_floating_point() and v.numel() > 1)

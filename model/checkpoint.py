@@ -122,7 +122,7 @@ def _canonical_metadata(data: bytes) -> bytes:
     return data[:8] + new + b" " * (n - len(new)) + data[8 + n :]
 
 
-def _write_weights(state: dict[str, torch.Tensor], path: Path, kind: str) -> str:
+def write_weights(state: dict[str, torch.Tensor], path: Path, kind: str) -> str:
     """Write the weights; returns their sha256 (recorded in config.json).
 
     The kind goes into the file's own metadata, so a config whose kind was
@@ -162,7 +162,7 @@ def save_checkpoint(
             v = v.to(dtype)
         state[k] = v.contiguous()
     with atomic_dir(path) as tmp:
-        digest = _write_weights(state, tmp / "model.safetensors", kind)
+        digest = write_weights(state, tmp / "model.safetensors", kind)
         if train_state is not None:
             torch.save(train_state, tmp / "train_state.pt")
         config = {
@@ -373,6 +373,6 @@ def release_checkpoint(
     config = json.loads((src / "config.json").read_text())
     config["released_from"] = str(src)
     with atomic_dir(dst) as tmp:
-        config["weights_sha256"] = _write_weights(state, tmp / "model.safetensors", config["kind"])
+        config["weights_sha256"] = write_weights(state, tmp / "model.safetensors", config["kind"])
         (tmp / "config.json").write_text(json.dumps(config, indent=2) + "\n")
     return dst

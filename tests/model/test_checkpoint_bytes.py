@@ -6,7 +6,7 @@ import torch
 from safetensors import safe_open
 from safetensors.torch import load_file
 
-from affsim.model.checkpoint import _write_weights
+from affsim.model.checkpoint import write_weights
 
 
 def test_the_same_weights_give_the_same_file_bytes(tmp_path) -> None:
@@ -16,7 +16,7 @@ def test_the_same_weights_give_the_same_file_bytes(tmp_path) -> None:
     files = []
     for i in range(16):
         p = tmp_path / f"{i}.safetensors"
-        _write_weights(state, p, "adllm")
+        write_weights(state, p, "adllm")
         files.append(p.read_bytes())
     assert len(set(files)) == 1
     p = tmp_path / "0.safetensors"
