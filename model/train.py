@@ -142,14 +142,19 @@ def _training_batch(cfg: TrainConfig, train, groups, step: int, augment: Augment
         members = groups[g]
         if len(members) > cfg.prompts_per_cloud:
             members = sorted(rng.choice(members, cfg.prompts_per_cloud, replace=False).tolist())
-        group = [train[int(i)] for i in members]
-        idx = subsample_index(group[0].points, cfg.points, rng, augment.density)
-        if idx is not None:
-            group = [take_points(it, idx) for it in group]
-        points = augment_points(group[0].points, augment, rng)
-        items += [replace(it, points=points) for it in group]
+        group = _one_cloud([train[int(i)] for i in members], cfg, rng, augment)
+        items += group
         cloud += [c] * len(group)
     return epoch, collate(items, cloud)
+
+
+def _one_cloud(group: list, cfg: TrainConfig, rng: np.random.Generator, augment: AugmentConfig):
+    """Items of one cloud, subsampled to ``cfg.points`` and augmented alike."""
+    idx = subsample_index(group[0].points, cfg.points, rng, augment.density)
+    if idx is not None:
+        group = [take_points(it, idx) for it in group]
+    points = augment_points(group[0].points, augment, rng)
+    return [replace(it, points=points) for it in group]
 
 
 def _dense_batch(
@@ -161,13 +166,10 @@ def _dense_batch(
     rng = np.random.default_rng([cfg.seed, step, 1])
     n = len(groups) if groups is not None else len(train)
     _, idx = _batch_indices(n, cfg.dense_clouds, step, cfg.seed + 1)
-    items = []
-    for i in idx:
-        item = train[int(groups[i][0] if groups is not None else i)]
-        sub = subsample_index(item.points, cfg.points, rng, augment.density)
-        if sub is not None:
-            item = take_points(item, sub)
-        items.append(replace(item, points=augment_points(item.points, augment, rng)))
+    items = [
+        _one_cloud([train[int(groups[i][0] if groups is not None else i)]], cfg, rng, augment)[0]
+        for i in idx
+    ]
     batch = collate(items)
     return batch.points, batch.labels
 
