@@ -7,41 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from affsim.benchmarks.culling import plain_visible_surface
 from affsim.objects import make_object
 from affsim.objects.labeled import SURFACE_EDGE_FRACTION
-from affsim.objects.surface import DEPTH, PROBE, bisect_to_size, hidden_mask, visible_surface
-
-
-def plain_hidden_mask(centers, normals, pieces, probe=PROBE, depth=DEPTH) -> np.ndarray:
-    q = centers + probe * normals
-    hidden = np.zeros(len(q), dtype=bool)
-    for piece in pieces:
-        lo, hi = piece.bounds
-        box = np.all((q > lo + depth) & (q < hi - depth), axis=1)
-        n = piece.face_normals
-        d = np.einsum("ij,ij->i", n, piece.triangles[:, 0])
-        signed = (q @ n.T - d[None, :]).max(axis=1)
-        hidden |= box & (signed < -depth)
-    return hidden
-
-
-def plain_visible_surface(meshes, pieces, max_edge):
-    tris, norms, owner = [], [], []
-    for i, mesh in enumerate(meshes):
-        t, n = mesh.triangles, mesh.face_normals
-        fine = bisect_to_size(t, max_edge)
-        if len(fine) != len(t):
-            fn = np.cross(fine[:, 1] - fine[:, 0], fine[:, 2] - fine[:, 0])
-            length = np.linalg.norm(fn, axis=1, keepdims=True)
-            keep = length[:, 0] > 0
-            t, n = fine[keep], fn[keep] / length[keep]
-        hid = plain_hidden_mask(t.mean(axis=1), n, pieces)
-        if hid.all():
-            hid[:] = False
-        tris.append(t[~hid])
-        norms.append(n[~hid])
-        owner.append(np.full(int((~hid).sum()), i, dtype=np.int32))
-    return np.concatenate(tris), np.concatenate(norms), np.concatenate(owner)
+from affsim.objects.surface import bisect_to_size, hidden_mask, visible_surface
 
 
 @pytest.mark.parametrize(
