@@ -29,7 +29,7 @@ confusion counts), :mod:`~affsim.model.metrics.instance` (the instance level),
 :mod:`~affsim.model.metrics.accumulate` (batches in, every metric out).
 
 All values are fractions in [0, 1] (MSE, MAE are mean errors of scores in
-[0, 1]); :func:`affsim.model.evaluation.format_tables` shows percentages.
+[0, 1]); :func:`affsim.model.eval_tables.format_tables` shows percentages.
 """
 
 from affsim.model.metrics.accumulate import (

@@ -11,7 +11,8 @@ import pytest
 
 from affsim.cli import main
 from affsim.dataset.build import BuildConfig, build
-from affsim.model.evaluation import EvalSegConfig, run_eval_seg
+from affsim.model.eval_config import EvalSegConfig
+from affsim.model.evaluation import run_eval_seg
 
 ROOT = Path(__file__).resolve().parents[2]
 

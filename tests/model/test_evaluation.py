@@ -15,13 +15,10 @@ from affsim.cli import main
 from affsim.dataset.build import BuildConfig, build
 from affsim.dataset.reader import IrasDataset
 from affsim.model.commands import add_eval_seg
-from affsim.model.evaluation import (
-    EvalSegConfig,
-    config_from_args,
-    evaluate_predictor,
-    format_tables,
-    run_eval_seg,
-)
+from affsim.model.eval_config import EvalSegConfig, config_from_args
+from affsim.model.eval_scoring import evaluate_predictor
+from affsim.model.eval_tables import format_tables
+from affsim.model.evaluation import run_eval_seg
 from affsim.model.reference import RandomPredictor
 
 PAPER_COLUMNS = ("mIoU^c", "Acc^c", "mAcc^c", "mIoU^i", "mAcc^i", "mPrec^i", "mRec^i", "mAP50^i")

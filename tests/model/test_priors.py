@@ -14,7 +14,7 @@ from affsim import vocab
 from affsim.dataset.affordancenet import from_z_up
 from affsim.dataset.reader import IrasDataset
 from affsim.model.data import normalize_points as torch_normalize
-from affsim.model.evaluation import evaluate_predictor, predict_items
+from affsim.model.eval_scoring import evaluate_predictor, predict_items
 from affsim.model.priors import CategoryPrior, WholeObject, chamfer, match_subset, normalize_points
 
 
