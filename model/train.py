@@ -9,6 +9,12 @@ Determinism: the data order of epoch ``e`` is a permutation drawn from
 ``(seed, e)``, the question of each item from ``(seed, epoch, item)``, and the
 torch RNG (dropout) is reseeded from ``(seed, step)`` before every step, so a
 resumed run continues exactly as an uninterrupted one would.
+
+The pieces, one job per module: :mod:`affsim.model.train_config` (the settings),
+:mod:`affsim.model.train_setup` (model and optimiser groups),
+:mod:`affsim.model.train_batches` (each step's batch) and
+:mod:`affsim.model.train_validate` (validation metrics); this module holds the
+run itself: its folder, resuming, the loop and the CLI.
 """
 
 from __future__ import annotations
@@ -18,37 +24,42 @@ import logging
 import math
 import shutil
 import time
-from dataclasses import MISSING, dataclass, fields, replace
+from dataclasses import MISSING, dataclass, fields
 from pathlib import Path
 
 import numpy as np
 import torch
 from tqdm import tqdm
 
-from affsim.dataset.reader import IrasDataset, IrasItem, RopsDataset
 from affsim.io import remove_stale_temporaries, write_text
-from affsim.model import metrics
-from affsim.model.augment import NO_AUGMENT, AugmentConfig, augment_items, augment_points
-from affsim.model.checkpoint import (
-    build_model,
-    load_checkpoint,
-    load_train_state,
-    load_weights,
-    read_info,
-    save_checkpoint,
-)
-from affsim.model.data import (
-    collate,
-    count_region_points,
-    evenly_spaced,
-    subsample_index,
-    subsample_items,
-    take_points,
-    unbalanced_factors,
-)
-from affsim.model.runtime import TEXT_KINDS, LossWeights, ModelRuntime
-from affsim.model.state import load_parts_state_dict
+from affsim.model.augment import NO_AUGMENT, AugmentConfig
+from affsim.model.checkpoint import load_train_state, load_weights, read_info, save_checkpoint
+from affsim.model.data import count_region_points, evenly_spaced, unbalanced_factors
+from affsim.model.runtime import LossWeights
+from affsim.model.train_batches import dense_batch, training_batch, training_datasets
 from affsim.model.train_config import TrainConfig
+from affsim.model.train_setup import (
+    build_runtime,
+    model_config,
+    param_groups,
+    region_share,
+    set_prior,
+    warm_start,
+)
+from affsim.model.train_validate import validate
+
+__all__ = [
+    "CHECKPOINT",
+    "METRICS",
+    "RESUMABLE_CHANGES",
+    "TrainResult",
+    "config_from_args",
+    "main_from_args",
+    "model_config",
+    "region_share",
+    "run_train",
+    "validate",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -69,111 +80,6 @@ class TrainResult:
     seconds: float
 
 
-def model_config(cfg: TrainConfig) -> dict:
-    """The model config (checkpoint ``model_config``) a run trains."""
-    seg = {"backbone": cfg.backbone_name, "backbone_overrides": dict(cfg.backbone_overrides)}
-    if cfg.kind in ("rops", "adllm"):
-        seg.update(logit_bias=True, dense_head=cfg.dense_weight > 0, direct=True)
-    if cfg.kind == "rops":
-        return seg
-    if cfg.kind == "adllm":
-        return {
-            "system_prompt": cfg.system_prompt,
-            "affordance_head": cfg.affordance_weight > 0,
-            "label_route": cfg.label_route,
-            "aff_norm": True,
-            "point_token_norm": True,
-            "llm": {
-                "backend": cfg.llm,
-                "num_layers": cfg.llm_layers or None,
-                "lora_rank": cfg.lora_rank,
-                "lora_alpha": cfg.lora_alpha,
-                "seed": cfg.seed,
-            },
-            "point_encoder": {
-                "num_groups": cfg.point_groups,
-                "group_size": cfg.point_group_size,
-                "dim": cfg.point_encoder_dim,
-                "depth": cfg.point_encoder_depth,
-            },
-            "segmenter": seg,
-        }
-    return {"kind": cfg.kind, **seg}
-
-
-def _datasets(cfg: TrainConfig):
-    cats = cfg.categories or None
-    if cfg.stage == "rops":
-        train = RopsDataset(cfg.data, "train", views=cfg.views, categories=cats, rng_seed=cfg.seed)
-        val = RopsDataset(cfg.data, "val", views=cfg.views, categories=cats)
-    else:
-        kw = {"views": cfg.views, "style": cfg.style, "categories": cats}
-        train = IrasDataset(cfg.data, "train", rng_seed=cfg.seed, **kw)
-        val = IrasDataset(cfg.data, "val", **kw)
-    if len(train) == 0:
-        raise ValueError(f"{cfg.data} has no {cfg.stage} training items for views {cfg.views}")
-    return train, val
-
-
-def _batch_indices(n_items: int, batch_size: int, step: int, seed: int) -> tuple[int, list[int]]:
-    """(epoch, item indices) of ``step`` in the stream of per-epoch permutations."""
-    out, epoch = [], None
-    for flat in range(step * batch_size, (step + 1) * batch_size):
-        e, i = divmod(flat, n_items)
-        epoch = e if epoch is None else epoch
-        out.append(int(np.random.default_rng([seed, e]).permutation(n_items)[i]))
-    return int(epoch), out
-
-
-def _training_batch(cfg: TrainConfig, train, groups, step: int, augment: AugmentConfig):
-    """(epoch, batch) of ``step``: ``batch_size`` items, or with ``groups``
-    (``prompts_per_cloud > 1``) ``batch_size`` clouds with up to that many of
-    their items each, which share one subsample and one augmentation."""
-    rng = np.random.default_rng([cfg.seed, step])
-    if groups is None:
-        epoch, idx = _batch_indices(len(train), cfg.batch_size, step, cfg.seed)
-        train.set_epoch(epoch)
-        items = subsample_items([train[i] for i in idx], cfg.points, rng, augment.density)
-        return epoch, collate(augment_items(items, augment, rng))
-    epoch, gidx = _batch_indices(len(groups), cfg.batch_size, step, cfg.seed)
-    train.set_epoch(epoch)
-    items, cloud = [], []
-    for c, g in enumerate(gidx):
-        members = groups[g]
-        if len(members) > cfg.prompts_per_cloud:
-            members = sorted(rng.choice(members, cfg.prompts_per_cloud, replace=False).tolist())
-        group = _one_cloud([train[int(i)] for i in members], cfg, rng, augment)
-        items += group
-        cloud += [c] * len(group)
-    return epoch, collate(items, cloud)
-
-
-def _one_cloud(group: list, cfg: TrainConfig, rng: np.random.Generator, augment: AugmentConfig):
-    """Items of one cloud, subsampled to ``cfg.points`` and augmented alike."""
-    idx = subsample_index(group[0].points, cfg.points, rng, augment.density)
-    if idx is not None:
-        group = [take_points(it, idx) for it in group]
-    points = augment_points(group[0].points, augment, rng)
-    return [replace(it, points=points) for it in group]
-
-
-def _dense_batch(
-    cfg: TrainConfig, train, groups, step: int, augment: AugmentConfig
-) -> tuple[torch.Tensor, torch.Tensor]:
-    """The ``dense_clouds`` extra clouds of ``step``: normalised points (C, N, 3)
-    and their labels (C, N, 18).  They come from a stream of their own (seed + 1),
-    subsampled and augmented like the batch's clouds."""
-    rng = np.random.default_rng([cfg.seed, step, 1])
-    n = len(groups) if groups is not None else len(train)
-    _, idx = _batch_indices(n, cfg.dense_clouds, step, cfg.seed + 1)
-    items = [
-        _one_cloud([train[int(groups[i][0] if groups is not None else i)]], cfg, rng, augment)[0]
-        for i in idx
-    ]
-    batch = collate(items)
-    return batch.points, batch.labels
-
-
 def _schedule(cfg: TrainConfig):
     def factor(step: int) -> float:
         if step < cfg.warmup_steps:
@@ -182,174 +88,6 @@ def _schedule(cfg: TrainConfig):
         return 0.5 * (1 + math.cos(math.pi * min(1.0, (step - cfg.warmup_steps) / span)))
 
     return factor
-
-
-def _build(cfg: TrainConfig, device: torch.device) -> ModelRuntime:
-    encoder = None
-    if cfg.kind in TEXT_KINDS:
-        from affsim.model.text_encoder import TextEncoder
-
-        encoder = TextEncoder().to(device)
-    torch.manual_seed(cfg.seed)  # initial weights are a function of the seed
-    model = build_model(cfg.kind, model_config(cfg), device=device)
-    if cfg.kind in ("openad", "closed_set") and hasattr(model, "class_features"):
-        from affsim.model.baselines import CLASS_TEXTS
-
-        model.class_features.copy_(
-            torch.nn.functional.normalize(encoder.encode(list(CLASS_TEXTS)), dim=-1)
-        )
-    if cfg.kind == "adllm" and cfg.init_from:
-        info = read_info(cfg.init_from)
-        if info.kind == "adllm":
-            # A warm start: every trained weight of a 3D-ADLLM of this configuration.
-            if _json(info.model_config) != _json(model_config(cfg)):
-                raise ValueError(
-                    f"init_from {cfg.init_from} is a 3D-ADLLM of another configuration "
-                    f"({info.model_config}); this run builds {model_config(cfg)}"
-                )
-            load_weights(model, cfg.init_from)
-            if cfg.freeze_backbone:
-                model.segmenter.freeze_backbone()
-            return ModelRuntime(cfg.kind, model, encoder)
-        if info.kind != "rops":
-            raise ValueError(
-                f"init_from {cfg.init_from} is a {info.kind} checkpoint, not a ROPS or 3D-ADLLM one"
-            )
-        from affsim.model.rops import SegmenterConfig
-
-        def seg(d: dict) -> SegmenterConfig:  # JSON first: lists and tuples alike
-            return SegmenterConfig.from_dict(json.loads(json.dumps(d)))
-
-        if seg(info.model_config) != seg(model_config(cfg)["segmenter"]):
-            raise ValueError(
-                f"the ROPS checkpoint's segmenter {info.model_config} differs from this run's "
-                f"{model_config(cfg)['segmenter']}"
-            )
-        rops, _ = load_checkpoint(cfg.init_from, device=device)
-        state = {k: v for k, v in rops.state_dict().items() if k.startswith("segmenter.")}
-        load_parts_state_dict(
-            {"segmenter": model.segmenter}, state, what=f"ROPS checkpoint {cfg.init_from}"
-        )
-    if cfg.kind == "adllm" and cfg.freeze_backbone:
-        model.segmenter.freeze_backbone()
-    return ModelRuntime(cfg.kind, model, encoder)
-
-
-def _warm_start(cfg: TrainConfig) -> bool:
-    """Whether the run starts from a trained 3D-ADLLM (whose logit bias is kept)."""
-    return bool(cfg.kind == "adllm" and cfg.init_from and read_info(cfg.init_from).kind == "adllm")
-
-
-def _json(d: dict) -> str:
-    """A config as canonical JSON (lists and tuples alike)."""
-    return json.dumps(d, sort_keys=True)
-
-
-def region_share(dataset, k: int = 512) -> float:
-    """Mean share of points inside the asked region (or part) over ``k`` items."""
-    idx = evenly_spaced(len(dataset), k)
-    shares = [float(np.mean(dataset[i].mask)) for i in idx]
-    return float(np.clip(np.mean(shares), 1e-3, 1 - 1e-3))
-
-
-def _set_prior(runtime: ModelRuntime, share: float) -> None:
-    """Start the mask logits at the region prior (model.decoder), where there is a bias."""
-    seg = getattr(runtime.model, "segmenter", None)
-    if seg is not None and seg.decoder.cfg.logit_bias:
-        seg.decoder.set_prior(share)
-
-
-def _param_groups(runtime: ModelRuntime, cfg: TrainConfig) -> list[dict]:
-    """Optimiser groups: LoRA/<AFF> rows and the point backbone may take their own
-    learning-rate factors (adllm); every other trained weight takes ``lr``."""
-    params = _trainable(runtime)
-    m = runtime.model
-    if cfg.kind != "adllm":
-        return [{"params": params, "lr": cfg.lr, "name": "all"}]
-    llm_ids = {id(p) for p in m.bundle.parameters_to_train()}
-    backbone_ids = {id(p) for p in m.segmenter.backbone.parameters()}
-    groups = {"llm": [], "backbone": [], "rest": []}
-    for p in params:
-        if not p.requires_grad:
-            continue
-        key = "llm" if id(p) in llm_ids else "backbone" if id(p) in backbone_ids else "rest"
-        groups[key].append(p)
-    scale = {"llm": cfg.llm_lr_scale, "backbone": cfg.backbone_lr_scale, "rest": 1.0}
-    return [{"params": ps, "lr": cfg.lr * scale[k], "name": k} for k, ps in groups.items() if ps]
-
-
-def _trainable(runtime: ModelRuntime) -> list[torch.nn.Parameter]:
-    m = runtime.model
-    if hasattr(m, "parameters_to_train"):
-        return list(m.parameters_to_train())
-    return [p for p in m.parameters() if p.requires_grad]
-
-
-def validate(
-    runtime: ModelRuntime, dataset, indices: list[int], batch_size: int, device, points: int = 0
-) -> dict:
-    """Class- and instance-level IoU on the given validation items (threshold 0.5),
-    at the training resolution (a fixed random subset of ``points`` per item).
-
-    For IRAS items it also asks each item's cloud about another affordance of
-    its shape that the view shows (:func:`affsim.model.sensitivity.swap_affordance`)
-    and reports how far the model reads the question: ``val_overlap``, the
-    mean IoU between the two predicted masks (1.0 = the question is ignored),
-    beside ``val_overlap_gt`` for the true regions, and ``val_swapped_miou_i``,
-    the swapped masks scored against the original regions.
-    """
-    from affsim import instructions, vocab
-    from affsim.model.sensitivity import mask_overlap, swap_affordance
-
-    runtime.model.eval()
-    preds, gts, classes = [], [], []
-    own, swapped, swapped_gt = [], [], []
-    rng = np.random.default_rng(0)
-    for s in range(0, len(indices), batch_size):
-        chunk = indices[s : s + batch_size]
-        items = subsample_items([dataset[i] for i in chunk], points, rng)
-        batch = collate(items).to(device)
-        pred = (runtime.scores(batch.points, batch.texts) >= 0.5).cpu().numpy()
-        preds.append(pred)
-        gts.append(batch.mask.bool().cpu().numpy())
-        classes.append(batch.affordance.cpu().numpy())
-        if not isinstance(items[0], IrasItem):
-            continue
-        pick, texts, other_gt = [], [], []
-        for j, (i, it) in enumerate(zip(chunk, items, strict=True)):
-            present = [
-                a
-                for a in vocab.category_affordances(it.category)
-                if it.labels[:, vocab.AFFORDANCE_INDEX[a]].any()
-            ]
-            b = swap_affordance(it.affordance, present, i)
-            if b is None:
-                continue
-            pool = instructions.instructions(it.category, b, "closed", "both")
-            pick.append(j)
-            texts.append(instructions.choose(pool, None, index=i))
-            other_gt.append(it.labels[:, vocab.AFFORDANCE_INDEX[b]])
-        if pick:
-            sw = runtime.scores(batch.points[pick], texts) >= 0.5
-            own.append(pred[pick])
-            swapped.append(sw.cpu().numpy())
-            swapped_gt.append((np.stack(other_gt), gts[-1][pick]))
-    if not preds:
-        return {}
-    counts = metrics.confusion_counts(np.concatenate(preds), np.concatenate(gts))
-    out = {"val_miou_i": metrics.instance_level(counts).miou}
-    cls = np.concatenate(classes)
-    if (cls >= 0).all():
-        out["val_miou_c"] = metrics.class_level(counts, cls).miou
-    if own:
-        a, b = np.concatenate(own), np.concatenate(swapped)
-        other = np.concatenate([g for g, _ in swapped_gt])
-        mine = np.concatenate([g for _, g in swapped_gt])
-        out["val_overlap"] = float(mask_overlap(a, b).mean())
-        out["val_overlap_gt"] = float(mask_overlap(mine, other).mean())
-        sw_counts = metrics.confusion_counts(b, mine)
-        out["val_swapped_miou_i"] = metrics.instance_level(sw_counts).miou
-    return out
 
 
 def _read_log(path: Path, upto: int) -> list[dict]:
@@ -428,8 +166,8 @@ def run_train(
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     _guard_run_folder(out, out / CHECKPOINT)  # before the slow set-up
-    train, val = _datasets(cfg)
-    runtime = _build(cfg, device)
+    train, val = training_datasets(cfg)
+    runtime = build_runtime(cfg, device)
     weights = None
     if cfg.stage == "iras" and cfg.unbalanced:
         counts = count_region_points(train[i] for i in range(len(train)))
@@ -440,9 +178,9 @@ def run_train(
         dense=cfg.dense_weight,
         mask_kind=cfg.mask_loss,
     )
-    if cfg.prior_init and not _warm_start(cfg):
-        _set_prior(runtime, region_share(train))
-    groups = _param_groups(runtime, cfg)
+    if cfg.prior_init and not warm_start(cfg):
+        set_prior(runtime, region_share(train))
+    groups = param_groups(runtime, cfg)
     params = [p for g in groups for p in g["params"]]
     # foreach: one kernel per step for all tensors; the default on CPU is a
     # Python loop over ~300 small tensors, 12% of a ROPS step when profiled.
@@ -493,13 +231,13 @@ def run_train(
     running: dict[str, list[float]] = {}
     groups = train.cloud_groups() if cfg.prompts_per_cloud > 1 else None
     for step in bar:
-        epoch, batch = _training_batch(cfg, train, groups, step, augment)
+        epoch, batch = training_batch(cfg, train, groups, step, augment)
         batch = batch.to(device)
         runtime.model.train()
         torch.manual_seed(cfg.seed * 1_000_003 + step)
         loss, terms = runtime.losses(batch, weights, loss_w)
         if cfg.dense_clouds:
-            points, labels = _dense_batch(cfg, train, groups, step, augment)
+            points, labels = dense_batch(cfg, train, groups, step, augment)
             extra = cfg.dense_weight * runtime.dense_loss(points.to(device), labels.to(device))
             loss = loss + extra
             terms["dense_extra"] = float(extra.detach())

@@ -71,9 +71,9 @@ def test_iras_starts_from_the_rops_segmenter(runs, data, tmp_path) -> None:
 
 
 def _built(cfg: TrainConfig):
-    from affsim.model.train import _build
+    from affsim.model.train_setup import build_runtime
 
-    return _build(cfg, torch.device("cpu")).model
+    return build_runtime(cfg, torch.device("cpu")).model
 
 
 def test_init_from_a_wrong_checkpoint_is_refused(runs, tmp_path) -> None:
@@ -342,15 +342,15 @@ def test_iras_logs_the_affordance_head_and_question_sensitivity(runs) -> None:
 
 
 def test_rops_starts_its_logits_at_the_region_prior(data, tmp_path) -> None:
-    from affsim.model.train import _build, _set_prior, region_share
+    from affsim.model.train_setup import build_runtime, region_share, set_prior
 
     cfg = TrainConfig(out=str(tmp_path / "r"), stage="rops", data=str(data), **_tiny())
-    runtime = _build(cfg, torch.device("cpu"))
+    runtime = build_runtime(cfg, torch.device("cpu"))
     from affsim.dataset.reader import RopsDataset
 
     share = region_share(RopsDataset(data, "train", views=("full",)))
     assert 0.0 < share < 0.5
-    _set_prior(runtime, share)
+    set_prior(runtime, share)
     assert torch.isclose(runtime.model.segmenter.decoder.logit_bias.sigmoid(), torch.tensor(share))
 
 
@@ -375,12 +375,12 @@ def test_frozen_backbone_and_learning_rate_groups(runs, data, tmp_path) -> None:
     assert backbone and all(torch.equal(rops[k], after[k]) for k in backbone)
     assert any(not torch.equal(rops[k], after[k]) for k in rops if ".decoder." in k)
 
-    from affsim.model.train import _build, _param_groups
+    from affsim.model.train_setup import build_runtime, param_groups
 
     groups = {
         g["name"]: g["lr"]
-        for g in _param_groups(
-            _build(replace(cfg, freeze_backbone=False), torch.device("cpu")), cfg
+        for g in param_groups(
+            build_runtime(replace(cfg, freeze_backbone=False), torch.device("cpu")), cfg
         )
     }
     assert groups == {"llm": 3 * cfg.lr, "backbone": 0.5 * cfg.lr, "rest": cfg.lr}
@@ -411,7 +411,8 @@ def test_prompts_per_cloud_share_one_cloud_and_match_the_flat_loss(data, tmp_pat
     from affsim.dataset.reader import RopsDataset
     from affsim.model.augment import AugmentConfig
     from affsim.model.runtime import LossWeights
-    from affsim.model.train import _build, _training_batch
+    from affsim.model.train_batches import training_batch
+    from affsim.model.train_setup import build_runtime
 
     cfg = TrainConfig(
         out=str(tmp_path / "g"), stage="rops", data=str(data), prompts_per_cloud=3, **_tiny()
@@ -419,14 +420,14 @@ def test_prompts_per_cloud_share_one_cloud_and_match_the_flat_loss(data, tmp_pat
     train = RopsDataset(data, "train", views=("full",), rng_seed=0)
     groups = train.cloud_groups()
     assert sum(len(g) for g in groups) == len(train) and max(len(g) for g in groups) > 1
-    _, batch = _training_batch(cfg, train, groups, 0, AugmentConfig())
+    _, batch = training_batch(cfg, train, groups, 0, AugmentConfig())
     assert batch.cloud is not None and len(batch) > cfg.batch_size
     first = batch.first_of_clouds()
     assert len(first) == cfg.batch_size
     for i, c in enumerate(batch.cloud.tolist()):
         assert torch.equal(batch.points[i], batch.points[first[c]])
     # the same items, each with its own copy of the cloud, give the same loss
-    runtime = _build(cfg, torch.device("cpu"))
+    runtime = build_runtime(cfg, torch.device("cpu"))
     runtime.model.eval()
     w = LossWeights(dense=1.0)
     with torch.no_grad():

@@ -11,8 +11,9 @@ import torch
 from model_fixtures import TINY_BACKBONE, TINY_TRAIN, build_tiny_dataset
 from safetensors.torch import load_file
 
-from affsim.model.train import _build, run_train
+from affsim.model.train import run_train
 from affsim.model.train_config import TrainConfig
+from affsim.model.train_setup import build_runtime
 
 
 @pytest.fixture(scope="module")
@@ -93,7 +94,7 @@ def test_warm_start_holds_every_trained_weight(base, rops, tmp_path) -> None:
         TrainConfig(out=str(tmp_path / "a"), init_from=str(rops), **base), progress=False
     ).checkpoint
     warm = TrainConfig(out=str(tmp_path / "b"), init_from=str(first), **base)
-    model = _build(warm, torch.device("cpu")).model
+    model = build_runtime(warm, torch.device("cpu")).model
     state = model.trainable_state_dict()
     saved = _weights(first)
     assert saved.keys() == state.keys()
@@ -110,4 +111,4 @@ def test_a_checkpoint_of_another_kind_is_refused(base, tmp_path) -> None:
     ).checkpoint
     cfg = TrainConfig(out=str(tmp_path / "x"), init_from=str(openad), **base)
     with pytest.raises(ValueError, match="not a ROPS or 3D-ADLLM one"):
-        _build(cfg, torch.device("cpu"))
+        build_runtime(cfg, torch.device("cpu"))
