@@ -15,7 +15,9 @@ neck it aims at, a mug's rim above its wall), not just of the two seeds:
 success needs every finger contact inside the region.  Collisions are
 checked against observed points only; unseen geometry can still be hit.
 
-The touch planner lives in :mod:`affsim.sim.touch` and is re-exported here.
+The touch planner lives in :mod:`affsim.sim.touch` and is re-exported here;
+the hand's box geometry and its collision, clearance and finger-contact
+tests live in :mod:`affsim.sim.hand_geometry`.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from scipy.spatial import cKDTree
 
 from affsim.checks import check_cloud
 from affsim.sim.grasp_pose import GraspPose, GripperSpec
+from affsim.sim.hand_geometry import box_corners, clearance, collide, hand_boxes, pad_scores
 from affsim.sim.normals import (
     check_planner_scores,
     check_positive,
@@ -260,95 +263,6 @@ def _approaches(axis, centre, cloud_centre, vps, n_even, rng):
     return dirs, ok
 
 
-def _hand_boxes(spec: GripperSpec, width: np.ndarray, sweep: float, m: float) -> np.ndarray:
-    """(K, 3, 2, 3) low/high corners of the finger boxes and the palm box, hand frame.
-
-    The palm box is swept back by ``sweep`` and all boxes grow by ``m``.
-    """
-    half = width / 2
-    k = len(width)
-    lo, hi = np.empty((k, 3, 3)), np.empty((k, 3, 3))
-    fx, z0, z1 = spec.finger_width / 2 + m, spec.palm_face_z - m, spec.fingertip_z + m
-    for b, sign in ((0, 1.0), (1, -1.0)):
-        y_in, y_out = sign * (half - m), sign * (half + spec.finger_thickness + m)
-        lo[:, b] = np.stack([np.full(k, -fx), np.minimum(y_in, y_out), np.full(k, z0)], 1)
-        hi[:, b] = np.stack([np.full(k, fx), np.maximum(y_in, y_out), np.full(k, z1)], 1)
-    px, py, pz = spec.palm_size
-    lo[:, 2] = [-px / 2 - m, -py / 2 - m, spec.palm_face_z - pz - sweep - m]
-    hi[:, 2] = [px / 2 + m, py / 2 + m, spec.palm_face_z + m]
-    return np.stack([lo, hi], axis=2)
-
-
-def _hand_frame(p, tcp, rot):
-    """(K, N, 3) float32 cloud points in each hand frame."""
-    rot32 = rot.astype(np.float32)
-    shift = np.matmul(tcp.astype(np.float32)[:, None], rot32)  # (K, 1, 3)
-    return np.matmul(p.astype(np.float32)[None], rot32) - shift
-
-
-def _collide(p, tcp, rot, boxes, chunk=64):
-    """(K,) whether any observed point lies inside one of the hand's boxes."""
-    hit = np.zeros(len(tcp), dtype=bool)
-    b32 = boxes.astype(np.float32)[..., None]  # (K, 3, 2, 3, 1)
-    for s in range(0, len(tcp), chunk):
-        loc = _hand_frame(p, tcp[s : s + chunk], rot[s : s + chunk])
-        ax, ay, z = np.abs(loc[..., 0]), np.abs(loc[..., 1]), loc[..., 2]
-        f, pm = b32[s : s + chunk, 0], b32[s : s + chunk, 2]  # the fingers mirror in y
-        finger = (ax <= f[:, 1, 0]) & (ay >= f[:, 0, 1]) & (ay <= f[:, 1, 1])
-        finger &= (z >= f[:, 0, 2]) & (z <= f[:, 1, 2])
-        palm = (ax <= pm[:, 1, 0]) & (ay <= pm[:, 1, 1]) & (z >= pm[:, 0, 2]) & (z <= pm[:, 1, 2])
-        hit[s : s + chunk] = (finger | palm).any(axis=1)
-    return hit
-
-
-def _clearance(p, tcp, rot, boxes, width, spec):
-    """(K,) distance from the hand's boxes to the nearest point not between the pads."""
-    loc = _hand_frame(p, tcp, rot)[:, :, None]  # (K, N, 1, 3)
-    gap = np.maximum(np.maximum(boxes[:, None, :, 0] - loc, loc - boxes[:, None, :, 1]), 0.0)
-    dist = np.sqrt((gap**2).sum(axis=3)).min(axis=2)  # (K, N)
-    # Points between the pads are the grasped object, not an obstacle.
-    between = (np.abs(loc[..., 0, 0]) <= spec.finger_width / 2) & (
-        np.abs(loc[..., 0, 1]) < width[:, None] / 2
-    )
-    between &= (loc[..., 0, 2] >= spec.palm_face_z) & (loc[..., 0, 2] <= spec.fingertip_z)
-    return np.where(between, np.inf, dist).min(axis=1)
-
-
-def _pad_scores(p, s, tcp, rot, width, spec, delta, threshold=0.5):
-    """What each finger will touch first: (K, 2) mean score (NaN where it
-    touches nothing seen) and (K, 2) whether any of it scores below ``threshold``.
-
-    Closing, a finger meets the points between the fingers that lie farthest
-    out on its side, over its whole length (a bottle's lip above its neck, a
-    mug's rim above its wall); behind the pad the finger is set back by
-    ``spec.pad_thickness``, so a point there must lie that much farther out.
-    Those within ``delta`` of the farthest are its contacts.
-    """
-    loc = _hand_frame(p, tcp, rot)
-    x, y, z = loc[..., 0], loc[..., 1], loc[..., 2]
-    inside = (np.abs(x) <= spec.finger_width / 2) & (np.abs(y) < width[:, None] / 2)
-    inside &= (z >= spec.palm_face_z) & (z <= spec.fingertip_z)
-    set_back = np.where(z < spec.pad_base_z, spec.pad_thickness, 0.0)
-    out = np.full((len(tcp), 2), np.nan)
-    off = np.zeros((len(tcp), 2), dtype=bool)
-    for side, sign in enumerate((1.0, -1.0)):
-        reach = np.where(inside & (sign * y > 0), sign * y - set_back, -np.inf)
-        first = reach >= reach.max(axis=1, keepdims=True) - delta
-        first &= np.isfinite(reach)
-        count = first.sum(axis=1)
-        total = (first * s[None]).sum(axis=1)
-        out[:, side] = np.where(count > 0, total / np.maximum(count, 1), np.nan)
-        off[:, side] = (first & (s[None] < threshold)).any(axis=1)
-    return out, off
-
-
-def _box_corners(boxes: np.ndarray) -> np.ndarray:
-    """(K, 24, 3) the 8 corners of each of the 3 boxes."""
-    sel = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
-    c = boxes[:, :, sel, [0, 1, 2]]  # (K, 3, 8, 3): corner c picks lo/hi per axis
-    return c.reshape(len(boxes), 24, 3)
-
-
 def plan_grasps(
     points: np.ndarray,
     scores: np.ndarray,
@@ -415,11 +329,11 @@ def plan_grasps(
     width = np.minimum(dist[pair] + config.opening_margin, spec.max_opening)
 
     # The table check uses the true hand (no noise margin): its clearance is its own margin.
-    true_boxes = _hand_boxes(spec, width, config.approach_distance, 0.0)
-    corners_z = tcp[:, None, 2] + np.einsum("kj,kcj->kc", rot[:, 2], _box_corners(true_boxes))
+    true_boxes = hand_boxes(spec, width, config.approach_distance, 0.0)
+    corners_z = tcp[:, None, 2] + np.einsum("kj,kcj->kc", rot[:, 2], box_corners(true_boxes))
     above = corners_z.min(axis=1) >= table_z + config.table_clearance
     tcp, rot, width, pair = tcp[above], rot[above], width[above], pair[above]
-    boxes = _hand_boxes(spec, width, config.approach_distance, config.collision_margin)
+    boxes = hand_boxes(spec, width, config.approach_distance, config.collision_margin)
     if len(tcp) == 0:
         return []
     terms = {
@@ -436,7 +350,7 @@ def plan_grasps(
     pool = np.zeros(0, dtype=np.int64)
     for start in range(0, len(order), 64):
         chunk = order[start : start + 64]
-        pool = np.concatenate([pool, chunk[~_collide(p, tcp[chunk], rot[chunk], boxes[chunk])]])
+        pool = np.concatenate([pool, chunk[~collide(p, tcp[chunk], rot[chunk], boxes[chunk])]])
         if len(pool) >= config.pool:
             break
     pool = pool[: config.pool]
@@ -446,13 +360,13 @@ def plan_grasps(
     terms = {t: v[pool] for t, v in terms.items()}
     # What the fingers will really touch decides "in the region": the worse side
     # counts, and a side that touches nothing observed keeps its seed contact's score.
-    pads, off = _pad_scores(p, s, tcp, rot, width, spec, config.contact_depth, config.threshold)
+    pads, off = pad_scores(p, s, tcp, rot, width, spec, config.contact_depth, config.threshold)
     seed_region = terms["region"][:, None]
     terms["region"] = np.nanmin(np.where(np.isnan(pads), seed_region, pads), axis=1)
     # One contact off the region fails a grasp: poses whose fingers are
     # predicted to touch region points only come first, best quality first.
     pure = np.where(np.isnan(pads), seed_region >= config.threshold, ~off).all(axis=1)
-    clear = _clearance(p, tcp, rot, boxes[pool], width, spec)
+    clear = clearance(p, tcp, rot, boxes[pool], width, spec)
     terms["clearance"] = np.minimum(clear, config.clearance_scale) / config.clearance_scale
     quality = sum(weights[t] * terms[t] for t in GRASP_TERMS) / total
     cos_nms = np.cos(np.deg2rad(config.nms_angle_deg))

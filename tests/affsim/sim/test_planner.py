@@ -305,7 +305,7 @@ def test_pads_set_back_the_finger_above_them(rim_y: float, rim_touched: bool) ->
     # A region wall at the pads (|y| = 1 cm) under a non-region rim behind the
     # pads: the finger above the pads is set back 4 mm, so a rim 2.5 mm proud
     # is not touched first and one 6 mm proud is.
-    from affsim.sim.planner import _pad_scores
+    from affsim.sim.hand_geometry import pad_scores
 
     z_pad = np.linspace(-0.009, 0.009, 7)
     wall = np.array([[0.0, sy * 0.01, z] for sy in (1.0, -1.0) for z in z_pad])
@@ -313,7 +313,7 @@ def test_pads_set_back_the_finger_above_them(rim_y: float, rim_touched: bool) ->
     pts = np.concatenate([wall, rim])
     scores = np.r_[np.ones(len(wall)), np.zeros(len(rim))]
     tcp, rot, width = np.zeros((1, 3)), np.eye(3)[None], np.array([0.04])
-    pads, off = _pad_scores(pts, scores, tcp, rot, width, SPEC, 0.001)  # contacts within 1 mm
+    pads, off = pad_scores(pts, scores, tcp, rot, width, SPEC, 0.001)  # contacts within 1 mm
     assert pads[0, 1] == 1.0  # the -y side has no rim
     assert (pads[0, 0] < 1.0) == rim_touched == off[0, 0], (pads, off)
     assert not off[0, 1]
