@@ -8,7 +8,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
 from affsim.envs.actions import WORKSPACE_MARGIN, WORKSPACE_SCALE
-from affsim.envs.grasp_control import GRIPPER_KEYS
+from affsim.envs.grasp_control_config import GRIPPER_KEYS
 
 REL_SCALE = 0.1  # m: points relative to the TCP are divided by this (unit ~ a hand's reach)
 

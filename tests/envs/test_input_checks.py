@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from affsim.envs import ENV_IDS
-from affsim.envs.grasp_control import ControlConfig
+from affsim.envs.grasp_control_config import ControlConfig
 
 ALL_IDS = ENV_IDS  # every registered id (importing affsim.envs registers them)
 
