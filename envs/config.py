@@ -23,7 +23,7 @@ from affsim import vocab
 from affsim.checks import check_bool, check_float, check_int
 from affsim.instructions import INSTRUCTION_SPLITS, STYLES
 from affsim.objects.labeled import LabeledObject
-from affsim.sim.scene import MAX_CAMERAS, MAX_IMAGE_HEIGHT, MAX_IMAGE_WIDTH, SceneConfig
+from affsim.sim.scene_model import MAX_CAMERAS, MAX_IMAGE_HEIGHT, MAX_IMAGE_WIDTH, SceneConfig
 from affsim.sim.sensors import MAX_DEPTH_NOISE, MAX_POINTS, SAMPLERS, CameraConfig
 from affsim.vocab import SPLITS
 

@@ -17,7 +17,7 @@ from affsim.library import (
     write_object,
 )
 from affsim.objects import make_object
-from affsim.sim.scene import OBJECT, SceneConfig, compile_model, model_key, object_inputs
+from affsim.sim.scene_model import OBJECT, SceneConfig, compile_model, model_key, object_inputs
 
 
 @pytest.fixture

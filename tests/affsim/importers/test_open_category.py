@@ -14,7 +14,7 @@ from affsim.importers import load_labeled_mesh
 from affsim.importers.example_mesh import kettle_mesh, write_kettle
 from affsim.objects.labeled import LabeledObject, Part
 from affsim.objects.mass import PartPhysics, shell_moments, to_inertia
-from affsim.sim.scene import OBJECT, compile_model
+from affsim.sim.scene_model import OBJECT, compile_model
 
 KETTLE_MASS = 0.8  # kg, as given to the import
 

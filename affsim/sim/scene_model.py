@@ -1,0 +1,262 @@
+"""The compiled MuJoCo model of a scene: built from an MjSpec, cached by digest.
+
+The one job of this module: turn a LabeledObject and a :class:`SceneConfig`
+into the scene's ``mujoco.MjModel`` (a table, the object as a free body, a
+gripper, a probe, the sensor cameras) and cache it.  :class:`affsim.sim.scene.Scene`
+runs the simulation on that model, and :mod:`affsim.sim.scene` re-exports
+everything public here.
+
+The object is one body whose collision geoms are its convex pieces, each
+named ``object/{part}/{k}`` so that a contact maps to a part and its
+affordances; its visual meshes are separate geoms (``object/visual/{part}``,
+no collisions) used for rendering and segmentation.  Mass, centre of mass and
+inertia are set explicitly from the object's materials.  The table top is the
+plane z = 0 of the world, which is also the object frame's resting plane.
+
+Compiled models are cached by a digest of everything they are built from (the
+object's meshes, pieces, mass properties and name, and the SceneConfig), so a
+new episode with the same object only resets the state.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+import trimesh
+
+from affsim.objects.labeled import LabeledObject
+from affsim.sim import gripper as grip
+from affsim.sim.digest import digest
+from affsim.sim.grasp_pose import GripperSpec
+from affsim.sim.physics import PhysicsConfig
+
+__all__ = [
+    "HAND_JOINT",
+    "MAX_CAMERAS",
+    "MAX_IMAGE_HEIGHT",
+    "MAX_IMAGE_WIDTH",
+    "MODEL_CACHE_SIZE",
+    "OBJECT",
+    "OBJECT_JOINT",
+    "TABLE",
+    "MeshInput",
+    "ObjectInputs",
+    "SceneConfig",
+    "build_spec",
+    "compile_model",
+    "model_key",
+    "object_inputs",
+]
+
+OBJECT = "object"
+OBJECT_JOINT = f"{OBJECT}/free"
+HAND_JOINT = "gripper/free"  # the hand's free joint (the weld to its mocap body drags it)
+TABLE = "table"
+MAX_CAMERAS = 8  # sensor cameras baked into every model; poses are set at run time
+MAX_IMAGE_WIDTH = 1280  # pixels: the offscreen framebuffer; no image may be larger
+MAX_IMAGE_HEIGHT = 960
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """What goes into a scene besides the object."""
+
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    gripper: GripperSpec = field(default_factory=GripperSpec)
+    dynamics: grip.GripperDynamics = field(default_factory=grip.GripperDynamics)
+    table_size: float = 3.0  # m, side of the square table/floor slab
+    settle_time: float = 0.3  # s simulated after placing the object
+
+
+@dataclass(frozen=True, eq=False)
+class MeshInput:
+    """One mesh as it goes into the spec.
+
+    Attributes:
+        name: mesh and geom name.
+        vertices: (v, 3) float64, object frame, metres.
+        faces: (f, 3) int64 vertex indices.
+        friction: sliding friction of a collision piece whose part sets its
+            own (:class:`affsim.objects.mass.PartPhysics`); None: the scene's.
+    """
+
+    name: str
+    vertices: np.ndarray
+    faces: np.ndarray
+    friction: float | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class ObjectInputs:
+    """Everything of an object that reaches its compiled model, and nothing else.
+
+    The builder reads the object only through this snapshot, and the model
+    cache keys on its digest, so a value cannot reach the model without
+    reaching the key (a field added here is in the key automatically).
+
+    Attributes:
+        model_name: the MjSpec's model name.
+        mass: kg.
+        com: (3,) centre of mass in the object frame, metres.
+        inertia: (3, 3) inertia about the centre of mass, kg m^2.
+        pieces: convex collision meshes, named ``object/{part}/{k}``.
+        visuals: visual meshes, named ``object/visual/{part}``.
+    """
+
+    model_name: str
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+    pieces: tuple[MeshInput, ...]
+    visuals: tuple[MeshInput, ...]
+
+
+def _mesh_input(name: str, mesh: trimesh.Trimesh, friction: float | None = None) -> MeshInput:
+    vertices = np.array(mesh.vertices, dtype=np.float64)
+    faces = np.array(mesh.faces, dtype=np.int64)
+    # Read-only copies: the key and the build see the same values even if the
+    # caller edits the object's meshes in place afterwards.
+    vertices.flags.writeable = faces.flags.writeable = False
+    return MeshInput(name, vertices, faces, friction)
+
+
+def object_inputs(obj: LabeledObject) -> ObjectInputs:
+    """The snapshot of ``obj`` that :func:`build_spec` turns into the scene's object."""
+    mp = obj.mass_properties
+    com = np.array(mp.com, dtype=np.float64)
+    inertia = np.array(mp.inertia, dtype=np.float64)
+    com.flags.writeable = inertia.flags.writeable = False
+    return ObjectInputs(
+        model_name=f"affsim_{obj.category}_{obj.seed}",
+        mass=float(mp.mass),
+        com=com,
+        inertia=inertia,
+        pieces=tuple(
+            _mesh_input(f"{OBJECT}/{part.name}/{k}", piece, part.physics.friction)
+            for part in obj.parts
+            for k, piece in enumerate(part.pieces)
+        ),
+        visuals=tuple(_mesh_input(f"{OBJECT}/visual/{part.name}", part.mesh) for part in obj.parts),
+    )
+
+
+def model_key(inputs: ObjectInputs, cfg: SceneConfig) -> str:
+    """Stable digest of everything a compiled scene model is built from."""
+    return digest((inputs, cfg))
+
+
+def _add_object(spec: mujoco.MjSpec, obj: ObjectInputs, cfg: SceneConfig) -> None:
+    body = spec.worldbody.add_body(name=OBJECT, pos=[0, 0, 0])
+    body.add_freejoint(name=f"{OBJECT}/free")
+    body.explicitinertial = True
+    body.mass = obj.mass
+    body.ipos = [float(x) for x in obj.com]
+    inertia = obj.inertia
+    body.fullinertia = [
+        inertia[0, 0],
+        inertia[1, 1],
+        inertia[2, 2],
+        inertia[0, 1],
+        inertia[0, 2],
+        inertia[1, 2],
+    ]
+    phys = cfg.physics
+    for piece in obj.pieces:
+        spec.add_mesh(
+            name=piece.name,
+            uservert=piece.vertices.reshape(-1).tolist(),
+            userface=piece.faces.reshape(-1).tolist(),
+        )
+        body.add_geom(
+            name=piece.name,
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=piece.name,
+            group=3,
+            friction=list(phys.object_friction)
+            if piece.friction is None
+            else [piece.friction, *phys.object_friction[1:]],
+            condim=phys.condim,
+            solref=list(phys.contact_solref),
+            solimp=list(phys.contact_solimp),
+            rgba=[0.5, 0.5, 0.8, 0.5],
+        )
+    for vis in obj.visuals:
+        spec.add_mesh(
+            name=vis.name,
+            uservert=vis.vertices.reshape(-1).tolist(),
+            userface=vis.faces.reshape(-1).tolist(),
+            inertia=mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL,
+        )
+        body.add_geom(
+            name=vis.name,
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=vis.name,
+            contype=0,
+            conaffinity=0,
+            group=1,
+            rgba=[0.75, 0.72, 0.65, 1],
+        )
+
+
+def build_spec(obj: LabeledObject, cfg: SceneConfig = SceneConfig()) -> mujoco.MjSpec:
+    """The MjSpec of a scene around ``obj`` (uncompiled, for inspection or editing)."""
+    return _build_spec(object_inputs(obj), cfg)
+
+
+def _build_spec(obj: ObjectInputs, cfg: SceneConfig) -> mujoco.MjSpec:
+    # Reads nothing but ``obj`` and ``cfg`` (and module constants): both are
+    # in the model cache's key.
+    spec = mujoco.MjSpec()
+    spec.modelname = obj.model_name
+    # "auto": bodies with an explicit inertial (the object: mass from its
+    # materials) keep it; the gripper's come from its geoms' masses.
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_AUTO
+    cfg.physics.apply(spec)
+    spec.visual.global_.offwidth = MAX_IMAGE_WIDTH
+    spec.visual.global_.offheight = MAX_IMAGE_HEIGHT
+    spec.visual.quality.shadowsize = 0
+    half = cfg.table_size / 2
+    spec.worldbody.add_geom(
+        name=TABLE,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[half, half, 0.02],
+        pos=[0, 0, -0.02],
+        friction=list(cfg.physics.table_friction),
+        rgba=[0.55, 0.45, 0.35, 1],
+    )
+    spec.worldbody.add_light(
+        name="key", pos=[0.5, -0.5, 2.0], dir=[-0.25, 0.25, -1], castshadow=False
+    )
+    for i in range(MAX_CAMERAS):
+        spec.worldbody.add_camera(name=f"sensor/{i}", pos=[0, -1, 0.5], fovy=45.0)
+    _add_object(spec, obj, cfg)
+    grip.add_gripper(spec, cfg.gripper, cfg.dynamics, cfg.physics)
+    grip.add_probe(spec, cfg.gripper)
+    return spec
+
+
+_MODEL_CACHE: OrderedDict[str, mujoco.MjModel] = OrderedDict()
+MODEL_CACHE_SIZE = 32
+
+
+def compile_model(obj: LabeledObject, cfg: SceneConfig = SceneConfig()) -> mujoco.MjModel:
+    """The compiled model for ``obj``, cached by everything it is built from.
+
+    The key is :func:`model_key`: the object's geometry, convex pieces, mass,
+    centre of mass, inertia (so its materials) and model name, and every field
+    of ``cfg``.  Two LabeledObjects equal in all of these share one model;
+    scenes never write to it except camera poses.
+    """
+    inputs = object_inputs(obj)
+    key = model_key(inputs, cfg)
+    model = _MODEL_CACHE.get(key)
+    if model is None:
+        model = _MODEL_CACHE[key] = _build_spec(inputs, cfg).compile()
+        if len(_MODEL_CACHE) > MODEL_CACHE_SIZE:
+            _MODEL_CACHE.popitem(last=False)
+    else:
+        _MODEL_CACHE.move_to_end(key)
+    return model
