@@ -152,7 +152,7 @@ def policies(cfg: TasksConfig, prior_data: Path | None) -> dict[str, tuple[str, 
 
 def run(cfg: TasksConfig) -> dict:
     from affsim import vocab
-    from affsim.envs.evaluate import EvalConfig
+    from affsim.envs.eval_config import EvalConfig
     from affsim.envs.evaluate import run as evaluate
 
     categories = env_categories(cfg)

@@ -36,159 +36,55 @@ JSONL already, and the unfinished batch is run again in a fresh vector env
 (the same seeds and the same policy draws, so the records are the ones an
 uninterrupted run gives), up to ``worker_retries`` times in a row; after that
 :class:`WorkerDied` names ``--resume``.
+
+The config lives in :mod:`affsim.envs.eval_config` and the episode loop in
+:mod:`affsim.envs.eval_episodes`; this module checks the inputs, runs the
+episodes, summarises the records and holds the CLI's entry points.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing
-import re
-import sys
 import time
 from collections import defaultdict
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium.vector.async_vector_env import AsyncState
-from tqdm import tqdm
 
 from affsim import envs  # noqa: F401  (registers the ids)
 from affsim.envs.episode_log import EpisodeLog
-from affsim.envs.policies import POLICIES, PredictorPolicy, make_policy
+from affsim.envs.eval_config import EvalConfig, default_instruction_split, safe_name
+from affsim.envs.eval_episodes import RECORD_KEYS, Progress, WorkerDied, run_episodes
+from affsim.envs.policies import make_policy
 from affsim.envs.predictor import InformedPredictor, Predictor, is_informed
-from affsim.envs.registration import ASYNC_VECTOR_KWARGS, ENV_IDS, ONE_STEP_ENV_IDS
+from affsim.envs.registration import ENV_IDS, ONE_STEP_ENV_IDS
 from affsim.io import jsonable, write_json
-from affsim.plugins import call_factory, predictor_label, spec_name
+from affsim.plugins import call_factory
 from affsim.sim.scoring import wilson_interval
 
-
-@dataclass(frozen=True)
-class EvalConfig:
-    """``affsim eval-policy``."""
-
-    env: str = "affsim/Grasp-v1"  # registered env id
-    policy: str | None = (
-        None  # "random", "oracle" or "predictor"; None: predictor if given, else oracle
-    )
-    episodes: int = 100  # episodes to run
-    split: str = "test"  # object split (overrides env_kwargs["split"])
-    seed: int = 0  # episode i is reset(seed=seed + i); the policy is seeded with it too
-    workers: int = 1  # sub-environments; > 1 runs an AsyncVectorEnv
-    # JSON path; None: reports/eval/{env}_{policy}_{split}_seed{seed}.json (see out_path)
-    out: str | None = None
-    env_kwargs: dict[str, Any] = field(default_factory=dict)  # further env kwargs (JSON values)
-    # "MODULE:FACTORY" or "PATH.py:FACTORY" returning a Predictor, or a Predictor
-    # (or InformedPredictor) object itself (policy "predictor")
-    predictor: Any = None
-    predictor_kwargs: dict[str, Any] = field(default_factory=dict)  # the factory's kwargs (JSON)
-    resume: bool = False  # continue the records in out_path's .jsonl (same settings) if any
-    overwrite: bool = False  # replace an existing out_path (else an existing one is an error)
-    progress: bool = True  # a tqdm bar on stderr: episodes/s and the running success
-    # Questions: train/closed/paraphrase/open; None: env_kwargs' if given, else
-    # closed (the held-out questions; train on the train split), as eval-seg.
-    instruction_split: str | None = None
-    # workers > 1: fresh vector envs tried for one batch whose worker died, before giving up
-    worker_retries: int = 2
-    worker_timeout_s: float = 900.0  # a worker silent this long (reset or step) counts as dead
-
-    def __post_init__(self) -> None:
-        if self.policy is None:
-            object.__setattr__(self, "policy", "oracle" if self.predictor is None else "predictor")
-        if self.policy not in POLICIES:
-            raise ValueError(f"policy must be one of {POLICIES}, got {self.policy!r}")
-        if self.episodes <= 0:
-            raise ValueError(f"episodes must be positive, got {self.episodes}")
-        if self.workers < 1:
-            raise ValueError(f"workers must be >= 1, got {self.workers}")
-        if self.seed < 0:
-            raise ValueError(f"seed must be non-negative, got {self.seed}")
-        if (self.policy == "predictor") != (self.predictor is not None):
-            raise ValueError(
-                f"give --predictor MODULE:FACTORY exactly when --policy predictor (got --policy "
-                f"{self.policy} and --predictor {self.predictor_name})"
-            )
-        if isinstance(self.predictor, str) and not self.predictor:
-            raise ValueError("predictor must be a non-empty MODULE:FACTORY string, got ''")
-        if self.predictor_kwargs and self.predictor is None:
-            raise ValueError(
-                f"predictor_kwargs {self.predictor_kwargs!r} given without --predictor"
-            )
-        if self.predictor_kwargs and not isinstance(self.predictor, str):
-            raise ValueError(
-                f"predictor_kwargs {self.predictor_kwargs!r} need a MODULE:FACTORY predictor, "
-                "not an object"
-            )
-        if self.resume and self.overwrite:
-            raise ValueError("give --resume (continue OUT) or --overwrite (replace it), not both")
-        if self.worker_retries < 0:
-            raise ValueError(f"worker_retries must be >= 0, got {self.worker_retries}")
-        if not self.worker_timeout_s > 0:
-            raise ValueError(f"worker_timeout_s must be positive, got {self.worker_timeout_s}")
-        given = self.env_kwargs.get("instruction_split")
-        if self.instruction_split is not None and given not in (None, self.instruction_split):
-            raise ValueError(
-                f"instruction_split {self.instruction_split!r} and env_kwargs' "
-                f"instruction_split {given!r} differ: give one"
-            )
-        json.dumps(self.env_kwargs)  # kwargs must be JSON-serialisable: fail early if not
-        json.dumps(self.predictor_kwargs)
-
-    @property
-    def questions(self) -> str:
-        """The instruction split asked: given, or closed (train on the train split)."""
-        given = self.instruction_split or self.env_kwargs.get("instruction_split")
-        return given or default_instruction_split(self.split)
-
-    @property
-    def policy_name(self) -> str:
-        """``oracle``, ``random`` or ``predictor-NAME`` (a spec's ``module.Factory``), for file names."""
-        if self.policy != "predictor":
-            return str(self.policy)
-        p = self.predictor
-        return "predictor-" + (spec_name(p) if isinstance(p, str) else predictor_label(p))
-
-    @property
-    def out_path(self) -> Path:
-        """The summary JSON: ``out``, or a name of env, policy, split, seed (and questions)."""
-        if self.out is not None:
-            return Path(self.out)
-        parts = [self.env.split("/")[-1], self.policy_name, self.split, f"seed{self.seed}"]
-        if self.questions != default_instruction_split(self.split):
-            parts.append(self.questions)
-        return Path("reports/eval") / f"{'_'.join(safe_name(p) for p in parts)}.json"
-
-    @property
-    def records_path(self) -> Path:
-        """The JSONL the records stream to, beside the summary."""
-        return self.out_path.with_suffix(".jsonl")
-
-    @property
-    def predictor_name(self) -> str | None:
-        """The spec as given, or a predictor object's name (its ``name``, else a short repr)."""
-        if self.predictor is None or isinstance(self.predictor, str):
-            return self.predictor
-        return predictor_label(self.predictor)
-
-    def make_kwargs(self) -> dict[str, Any]:
-        return {**self.env_kwargs, "split": self.split, "instruction_split": self.questions}
-
-
-def default_instruction_split(split: str) -> str:
-    """The questions both evaluators ask by default: closed, or train on the train split."""
-    return "train" if split == "train" else "closed"
-
-
-def safe_name(text: str) -> str:
-    """``text`` with every run of characters other than letters, digits, ``.``, ``-``, ``_`` as ``_``."""
-    return re.sub(r"[^\w.-]+", "_", text).strip("_.") or "eval"
-
-
-class WorkerDied(RuntimeError):
-    """A worker of the vector env died again and again on the same batch (message names --resume)."""
+# The config lives in affsim.envs.eval_config and the episode loop in
+# affsim.envs.eval_episodes; this module stays the public home of both.
+__all__ = [
+    "RECORD_KEYS",
+    "EvalConfig",
+    "EvalResult",
+    "WorkerDied",
+    "check_env",
+    "check_env_kwargs",
+    "check_output",
+    "config_from_args",
+    "default_instruction_split",
+    "evaluate_policy",
+    "format_summary",
+    "load_predictor",
+    "main_from_args",
+    "run",
+    "safe_name",
+]
 
 
 @dataclass(frozen=True)
@@ -232,51 +128,6 @@ def load_predictor(
     return _check_predictor(call_factory(spec, kwargs), f"{spec}()'s result")
 
 
-RECORD_KEYS = (
-    "category",
-    "affordance",
-    "object_seed",
-    "question",
-    "success",
-    "terms",
-    "distance_to_region",
-    "part",
-    "blowup",
-    "start_blocked",
-    "redraws",
-)
-
-
-def _record(episode: int, seed: int, info: dict[str, Any], plan) -> dict[str, Any]:
-    rec = {"episode": episode, "seed": seed}
-    rec.update({k: jsonable(info[k]) for k in RECORD_KEYS if k in info})
-    rec["planned"] = bool(plan.planned)
-    return rec
-
-
-def _unbatch(batched: Any, i: int) -> Any:
-    """Sub-environment ``i``'s entry of a vector env's obs or info."""
-    if isinstance(batched, dict):
-        return {k: _unbatch(v, i) for k, v in batched.items() if not k.startswith("_")}
-    if isinstance(batched, (tuple, list)):
-        return batched[i]
-    if isinstance(batched, np.ndarray):
-        v = batched[i]
-        return v.item() if isinstance(v, np.generic) else v
-    return batched
-
-
-def _act_all(policy, obs: list[dict], infos: list[dict]) -> tuple[np.ndarray, list]:
-    """Actions and plan infos for a batch (one predict_batch call for a PredictorPolicy)."""
-    if isinstance(policy, PredictorPolicy):
-        return policy.act_batch(obs, infos), list(policy.last_batch)
-    actions, plans = [], []
-    for o, i in zip(obs, infos, strict=True):
-        actions.append(policy(o, i))
-        plans.append(policy.last)
-    return np.stack(actions), plans
-
-
 def _header(cfg: EvalConfig) -> dict[str, Any]:
     # what makes the records: a resumed run must match it (episodes and workers change none)
     return jsonable({**_settings(cfg), "env_kwargs": cfg.make_kwargs()})
@@ -292,45 +143,6 @@ def _settings(cfg: EvalConfig) -> dict[str, Any]:
         "split": cfg.split,
         "seed": cfg.seed,
     }
-
-
-class _Progress:
-    """The tqdm bar (episodes/s, running success) and the streamed records."""
-
-    def __init__(self, cfg: EvalConfig, log: EpisodeLog, records: list, policy, show: bool):
-        self.log, self.records, self.policy = log, records, policy
-        self.successes = sum(bool(r["success"]) for r in records)
-        self.bar = tqdm(
-            total=cfg.episodes,
-            initial=len(records),
-            unit=" episodes",  # "1.50 episodes/s"
-            desc=cfg.env.split("/")[-1],
-            disable=not show,
-            dynamic_ncols=True,
-            # episodes/s even below one a second (tqdm's default turns it into s/episode)
-            bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}, "
-            "{rate_noinv_fmt}{postfix}]",
-        )
-        self._postfix()
-
-    def _postfix(self) -> None:
-        n = len(self.records)
-        if n:
-            self.bar.set_postfix_str(
-                f"success {self.successes / n:.3f} ({self.successes}/{n})", refresh=False
-            )
-
-    def add(self, new: list[dict[str, Any]]) -> None:
-        self.records.extend(new)
-        self.successes += sum(bool(r["success"]) for r in new)
-        rng = getattr(self.policy, "rng", None)
-        self.log.write(new, len(self.records), rng.bit_generator.state if rng else None)
-        self._postfix()
-        self.bar.update(len(new))
-
-    def close(self) -> None:
-        self.bar.close()
-        self.log.close()
 
 
 def run(cfg: EvalConfig, *, progress: bool | None = None) -> EvalResult:
@@ -356,10 +168,10 @@ def run(cfg: EvalConfig, *, progress: bool | None = None) -> EvalResult:
         policy.rng.bit_generator.state = rng_state  # draws as if episodes 0..k-1 had run here
     records: list[dict[str, Any]] = list(kept)
     resumed = len(records)
-    bar = _Progress(cfg, log, records, policy, cfg.progress if progress is None else progress)
+    bar = Progress(cfg, log, records, policy, cfg.progress if progress is None else progress)
     t0 = time.perf_counter()
     try:
-        _episodes(cfg, kwargs, probe, policy, bar, resumed)
+        run_episodes(cfg, kwargs, probe, policy, bar, resumed)
     finally:
         bar.close()
     seconds = time.perf_counter() - t0
@@ -389,117 +201,6 @@ def check_output(cfg: EvalConfig) -> None:
             f"{there[0]} exists (an earlier run's results): give --overwrite (overwrite=True) "
             "to replace it, --resume (resume=True) to continue a stopped run, or another --out"
         )
-
-
-def _episodes(cfg: EvalConfig, kwargs: dict, probe, policy, bar: _Progress, start: int) -> None:
-    """Run episodes ``start .. cfg.episodes - 1``, handing each finished one to ``bar``."""
-    if start >= cfg.episodes:
-        probe.close()
-        return
-    if cfg.workers == 1:
-        env = probe
-        try:
-            for i in range(start, cfg.episodes):
-                obs, info = env.reset(seed=cfg.seed + i)
-                action = policy(obs, info)
-                _, _, _, _, step_info = env.step(action)
-                bar.add([_record(i, cfg.seed + i, step_info, policy.last)])
-        finally:
-            env.close()
-    else:
-        probe.close()
-        _vector_episodes(cfg, kwargs, policy, bar, start)
-
-
-# What a dead worker looks like from the parent: its pipe closed (EOF, reset), or silence.
-_WORKER_FAILURES = (EOFError, ConnectionError, BrokenPipeError, multiprocessing.TimeoutError)
-
-
-def _make_vector_env(cfg: EvalConfig, kwargs: dict) -> gym.vector.VectorEnv:
-    # Every step ends every episode, and each batch is reset with explicit seeds.
-    return gym.make_vec(
-        cfg.env,
-        num_envs=cfg.workers,
-        vectorization_mode="async",
-        vector_kwargs={"autoreset_mode": gym.vector.AutoresetMode.DISABLED, **ASYNC_VECTOR_KWARGS},
-        **kwargs,
-    )
-
-
-def _dead_workers(venv) -> str:
-    codes = [(i, p.exitcode) for i, p in enumerate(getattr(venv, "processes", ()))]
-    dead = [f"worker {i} (exit code {c})" for i, c in codes if c is not None]
-    return ", ".join(dead) or "a worker (no answer)"
-
-
-def _shut(venv, failed: bool = False) -> None:
-    """Close a vector env; one whose worker died without waiting on any pipe."""
-    if failed and hasattr(venv, "_state"):
-        # Gymnasium's close would first wait for the pending reset/step answer,
-        # which a dead worker's pipe turns into an EOFError (and a warning).
-        venv._state = AsyncState.DEFAULT
-    try:
-        venv.close(terminate=failed)
-    except Exception:  # a dead pipe can fail the close itself; the processes still go
-        for p in getattr(venv, "processes", ()):
-            if p.is_alive():
-                p.kill()
-            p.join(timeout=10)
-        venv.closed = True  # else its __del__ tries again, at exit, with a traceback
-
-
-def _vector_episodes(cfg: EvalConfig, kwargs: dict, policy, bar: _Progress, start: int) -> None:
-    """Episodes ``start ..`` in batches of ``cfg.workers``; a dead worker's batch is run again."""
-    rng = getattr(policy, "rng", None)
-    first, failures = start, 0
-    venv = _make_vector_env(cfg, kwargs)
-    try:
-        while first < cfg.episodes:
-            # the policy's draws before this batch: a retried batch plans exactly as the first try
-            state = rng.bit_generator.state if rng is not None else None
-            try:
-                bar.add(_batch(cfg, venv, policy, first))
-            except _WORKER_FAILURES as err:
-                who = _dead_workers(venv)
-                _shut(venv, failed=True)
-                if rng is not None:
-                    rng.bit_generator.state = state
-                failures += 1
-                last = min(first + cfg.workers, cfg.episodes) - 1
-                if failures > cfg.worker_retries:
-                    raise WorkerDied(
-                        f"{who} of the {cfg.workers}-worker vector env died at episodes "
-                        f"{first}-{last} ({failures} tries, {type(err).__name__}); the "
-                        f"{first} finished episodes are in {cfg.records_path}: run the same "
-                        "command with --resume to continue"
-                    ) from err
-                tqdm.write(
-                    f"affsim eval-policy: {who} died at episodes {first}-{last}; running them "
-                    f"again in a fresh vector env (try {failures + 1} of {cfg.worker_retries + 1})",
-                    file=sys.stderr,
-                )
-                venv = _make_vector_env(cfg, kwargs)
-                continue
-            first, failures = first + cfg.workers, 0
-    finally:
-        _shut(venv)
-
-
-def _batch(cfg: EvalConfig, venv, policy, first: int) -> list[dict[str, Any]]:
-    """One batch: episodes ``first .. first + workers - 1`` (fewer at the end), their records."""
-    seeds = [cfg.seed + first + j for j in range(cfg.workers)]
-    m = min(cfg.workers, cfg.episodes - first)
-    venv.reset_async(seed=seeds)
-    obs_b, info_b = venv.reset_wait(timeout=cfg.worker_timeout_s)
-    obs = [_unbatch(obs_b, j) for j in range(m)]
-    infos = [_unbatch(info_b, j) for j in range(m)]
-    # only the m real episodes are planned: the policy's generator then
-    # draws what one worker's run would, and a resumed run continues it
-    actions, plans = _act_all(policy, obs, infos)
-    pad = np.repeat(actions[:1], cfg.workers - m, axis=0)
-    venv.step_async(np.concatenate([actions, pad]).astype(np.float32))
-    _, _, _, _, step_b = venv.step_wait(timeout=cfg.worker_timeout_s)
-    return [_record(first + j, seeds[j], _unbatch(step_b, j), plans[j]) for j in range(m)]
 
 
 def evaluate_policy(

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from affsim.envs import evaluate
+from affsim.envs import eval_episodes
 from affsim.envs.evaluate import EvalConfig, WorkerDied, run
 
 SMALL = {"categories": ["Mug", "Knife"], "n_points": 512, "n_cameras": 1}
@@ -119,7 +119,7 @@ def test_a_worker_that_keeps_dying_stops_the_run_naming_resume(tmp_path: Path, m
         worker_retries=1,
     )
     _DeadVectorEnv.made = 0
-    monkeypatch.setattr(evaluate, "_make_vector_env", lambda cfg, kwargs: _DeadVectorEnv())
+    monkeypatch.setattr(eval_episodes, "make_vector_env", lambda cfg, kwargs: _DeadVectorEnv())
     with pytest.raises(WorkerDied, match=r"episodes 0-1 \(2 tries.*--resume to continue"):
         run(cfg)
     assert _DeadVectorEnv.made == 2  # the first try and one retry

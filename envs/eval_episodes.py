@@ -1,0 +1,229 @@
+"""Running the episodes of ``affsim eval-policy`` and streaming their records.
+
+The one job of this module: run episodes ``start .. cfg.episodes - 1`` of an
+:class:`affsim.envs.eval_config.EvalConfig`, in one env or in batches of an
+``AsyncVectorEnv`` (a batch whose worker died runs again in a fresh one, with
+the same seeds and policy draws), turn each finished episode into its record
+and hand it to :class:`Progress` (the tqdm bar and the JSONL log).
+:mod:`affsim.envs.evaluate` builds the policy, calls :func:`run_episodes` and
+summarises the records.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import sys
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector.async_vector_env import AsyncState
+from tqdm import tqdm
+
+from affsim.envs.episode_log import EpisodeLog
+from affsim.envs.eval_config import EvalConfig
+from affsim.envs.policies import PredictorPolicy
+from affsim.envs.registration import ASYNC_VECTOR_KWARGS
+from affsim.io import jsonable
+
+__all__ = ["RECORD_KEYS", "Progress", "WorkerDied", "make_vector_env", "run_episodes"]
+
+
+class WorkerDied(RuntimeError):
+    """A worker of the vector env died again and again on the same batch (message names --resume)."""
+
+
+RECORD_KEYS = (
+    "category",
+    "affordance",
+    "object_seed",
+    "question",
+    "success",
+    "terms",
+    "distance_to_region",
+    "part",
+    "blowup",
+    "start_blocked",
+    "redraws",
+)
+
+
+def _record(episode: int, seed: int, info: dict[str, Any], plan) -> dict[str, Any]:
+    rec = {"episode": episode, "seed": seed}
+    rec.update({k: jsonable(info[k]) for k in RECORD_KEYS if k in info})
+    rec["planned"] = bool(plan.planned)
+    return rec
+
+
+def _unbatch(batched: Any, i: int) -> Any:
+    """Sub-environment ``i``'s entry of a vector env's obs or info."""
+    if isinstance(batched, dict):
+        return {k: _unbatch(v, i) for k, v in batched.items() if not k.startswith("_")}
+    if isinstance(batched, (tuple, list)):
+        return batched[i]
+    if isinstance(batched, np.ndarray):
+        v = batched[i]
+        return v.item() if isinstance(v, np.generic) else v
+    return batched
+
+
+def _act_all(policy, obs: list[dict], infos: list[dict]) -> tuple[np.ndarray, list]:
+    """Actions and plan infos for a batch (one predict_batch call for a PredictorPolicy)."""
+    if isinstance(policy, PredictorPolicy):
+        return policy.act_batch(obs, infos), list(policy.last_batch)
+    actions, plans = [], []
+    for o, i in zip(obs, infos, strict=True):
+        actions.append(policy(o, i))
+        plans.append(policy.last)
+    return np.stack(actions), plans
+
+
+class Progress:
+    """The tqdm bar (episodes/s, running success) and the streamed records."""
+
+    def __init__(self, cfg: EvalConfig, log: EpisodeLog, records: list, policy, show: bool):
+        self.log, self.records, self.policy = log, records, policy
+        self.successes = sum(bool(r["success"]) for r in records)
+        self.bar = tqdm(
+            total=cfg.episodes,
+            initial=len(records),
+            unit=" episodes",  # "1.50 episodes/s"
+            desc=cfg.env.split("/")[-1],
+            disable=not show,
+            dynamic_ncols=True,
+            # episodes/s even below one a second (tqdm's default turns it into s/episode)
+            bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}, "
+            "{rate_noinv_fmt}{postfix}]",
+        )
+        self._postfix()
+
+    def _postfix(self) -> None:
+        n = len(self.records)
+        if n:
+            self.bar.set_postfix_str(
+                f"success {self.successes / n:.3f} ({self.successes}/{n})", refresh=False
+            )
+
+    def add(self, new: list[dict[str, Any]]) -> None:
+        self.records.extend(new)
+        self.successes += sum(bool(r["success"]) for r in new)
+        rng = getattr(self.policy, "rng", None)
+        self.log.write(new, len(self.records), rng.bit_generator.state if rng else None)
+        self._postfix()
+        self.bar.update(len(new))
+
+    def close(self) -> None:
+        self.bar.close()
+        self.log.close()
+
+
+def run_episodes(cfg: EvalConfig, kwargs: dict, probe, policy, bar: Progress, start: int) -> None:
+    """Run episodes ``start .. cfg.episodes - 1``, handing each finished one to ``bar``."""
+    if start >= cfg.episodes:
+        probe.close()
+        return
+    if cfg.workers == 1:
+        env = probe
+        try:
+            for i in range(start, cfg.episodes):
+                obs, info = env.reset(seed=cfg.seed + i)
+                action = policy(obs, info)
+                _, _, _, _, step_info = env.step(action)
+                bar.add([_record(i, cfg.seed + i, step_info, policy.last)])
+        finally:
+            env.close()
+    else:
+        probe.close()
+        _vector_episodes(cfg, kwargs, policy, bar, start)
+
+
+# What a dead worker looks like from the parent: its pipe closed (EOF, reset), or silence.
+_WORKER_FAILURES = (EOFError, ConnectionError, BrokenPipeError, multiprocessing.TimeoutError)
+
+
+def make_vector_env(cfg: EvalConfig, kwargs: dict) -> gym.vector.VectorEnv:
+    """The ``cfg.workers``-worker AsyncVectorEnv of ``cfg.env`` (made anew after a worker dies)."""
+    # Every step ends every episode, and each batch is reset with explicit seeds.
+    return gym.make_vec(
+        cfg.env,
+        num_envs=cfg.workers,
+        vectorization_mode="async",
+        vector_kwargs={"autoreset_mode": gym.vector.AutoresetMode.DISABLED, **ASYNC_VECTOR_KWARGS},
+        **kwargs,
+    )
+
+
+def _dead_workers(venv) -> str:
+    codes = [(i, p.exitcode) for i, p in enumerate(getattr(venv, "processes", ()))]
+    dead = [f"worker {i} (exit code {c})" for i, c in codes if c is not None]
+    return ", ".join(dead) or "a worker (no answer)"
+
+
+def _shut(venv, failed: bool = False) -> None:
+    """Close a vector env; one whose worker died without waiting on any pipe."""
+    if failed and hasattr(venv, "_state"):
+        # Gymnasium's close would first wait for the pending reset/step answer,
+        # which a dead worker's pipe turns into an EOFError (and a warning).
+        venv._state = AsyncState.DEFAULT
+    try:
+        venv.close(terminate=failed)
+    except Exception:  # a dead pipe can fail the close itself; the processes still go
+        for p in getattr(venv, "processes", ()):
+            if p.is_alive():
+                p.kill()
+            p.join(timeout=10)
+        venv.closed = True  # else its __del__ tries again, at exit, with a traceback
+
+
+def _vector_episodes(cfg: EvalConfig, kwargs: dict, policy, bar: Progress, start: int) -> None:
+    """Episodes ``start ..`` in batches of ``cfg.workers``; a dead worker's batch is run again."""
+    rng = getattr(policy, "rng", None)
+    first, failures = start, 0
+    venv = make_vector_env(cfg, kwargs)
+    try:
+        while first < cfg.episodes:
+            # the policy's draws before this batch: a retried batch plans exactly as the first try
+            state = rng.bit_generator.state if rng is not None else None
+            try:
+                bar.add(_batch(cfg, venv, policy, first))
+            except _WORKER_FAILURES as err:
+                who = _dead_workers(venv)
+                _shut(venv, failed=True)
+                if rng is not None:
+                    rng.bit_generator.state = state
+                failures += 1
+                last = min(first + cfg.workers, cfg.episodes) - 1
+                if failures > cfg.worker_retries:
+                    raise WorkerDied(
+                        f"{who} of the {cfg.workers}-worker vector env died at episodes "
+                        f"{first}-{last} ({failures} tries, {type(err).__name__}); the "
+                        f"{first} finished episodes are in {cfg.records_path}: run the same "
+                        "command with --resume to continue"
+                    ) from err
+                tqdm.write(
+                    f"affsim eval-policy: {who} died at episodes {first}-{last}; running them "
+                    f"again in a fresh vector env (try {failures + 1} of {cfg.worker_retries + 1})",
+                    file=sys.stderr,
+                )
+                venv = make_vector_env(cfg, kwargs)
+                continue
+            first, failures = first + cfg.workers, 0
+    finally:
+        _shut(venv)
+
+
+def _batch(cfg: EvalConfig, venv, policy, first: int) -> list[dict[str, Any]]:
+    """One batch: episodes ``first .. first + workers - 1`` (fewer at the end), their records."""
+    seeds = [cfg.seed + first + j for j in range(cfg.workers)]
+    m = min(cfg.workers, cfg.episodes - first)
+    venv.reset_async(seed=seeds)
+    obs_b, info_b = venv.reset_wait(timeout=cfg.worker_timeout_s)
+    obs = [_unbatch(obs_b, j) for j in range(m)]
+    infos = [_unbatch(info_b, j) for j in range(m)]
+    # only the m real episodes are planned: the policy's generator then
+    # draws what one worker's run would, and a resumed run continues it
+    actions, plans = _act_all(policy, obs, infos)
+    pad = np.repeat(actions[:1], cfg.workers - m, axis=0)
+    venv.step_async(np.concatenate([actions, pad]).astype(np.float32))
+    _, _, _, _, step_b = venv.step_wait(timeout=cfg.worker_timeout_s)
+    return [_record(first + j, seeds[j], _unbatch(step_b, j), plans[j]) for j in range(m)]
