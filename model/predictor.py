@@ -2,7 +2,7 @@
 
 It takes clouds in any frame (world or object) with a known up axis: the cloud
 is first rotated so that ``up_axis`` becomes +z (affsim's up; "y" for 3D
-AffordanceNet files, see :func:`affsim.dataset.affordancenet.up_rotation`),
+AffordanceNet files, see :func:`affsim.dataset.frames.up_rotation`),
 then normalised (centred on its bounding-box centre, scaled into the unit
 sphere).  It runs in batches without gradients and returns per-point scores in
 [0, 1].  Bad input (NaN or inf, fewer than :data:`MIN_POINTS` points, a wrong
@@ -23,7 +23,7 @@ import numpy as np
 import torch
 from safetensors import SafetensorError
 
-from affsim.dataset.affordancenet import check_up_axis, up_rotation
+from affsim.dataset.frames import check_up_axis, up_rotation
 from affsim.model.backbones.ops import farthest_point_sample, gather, knn
 from affsim.model.checkpoint import (
     KINDS,

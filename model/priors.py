@@ -43,8 +43,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from affsim import vocab
-from affsim.dataset.affordancenet import check_up_axis, to_z_up
 from affsim.dataset.build import VIEWS
+from affsim.dataset.frames import check_up_axis, to_z_up
 from affsim.dataset.reader import load_manifest
 from affsim.dataset.shard import read_shard
 from affsim.vocab import SPLITS

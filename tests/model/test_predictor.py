@@ -12,7 +12,7 @@ import pytest
 import torch
 from torch import nn
 
-from affsim.dataset.affordancenet import UP_AXES, from_z_up, to_z_up, up_rotation
+from affsim.dataset.frames import UP_AXES, from_z_up, to_z_up, up_rotation
 from affsim.importers.placement import y_up_to_z_up
 from affsim.model.baselines import BaselineConfig
 from affsim.model.checkpoint import CheckpointInfo, build_model, save_checkpoint

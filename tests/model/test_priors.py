@@ -11,7 +11,7 @@ import torch
 from model_fixtures import build_tiny_dataset
 
 from affsim import vocab
-from affsim.dataset.affordancenet import from_z_up
+from affsim.dataset.frames import from_z_up
 from affsim.dataset.reader import IrasDataset
 from affsim.model.data import normalize_points as torch_normalize
 from affsim.model.eval_scoring import evaluate_predictor, predict_items
