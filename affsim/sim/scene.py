@@ -147,8 +147,7 @@ class Scene:
             (``ctrl`` (1,): the target travel, m; ``force``).
     """
 
-    # SceneConfig is frozen (pyproject names it immutable at its old path, affsim.sim.scene).
-    def __init__(self, obj: LabeledObject, cfg: SceneConfig = SceneConfig()) -> None:  # noqa: B008
+    def __init__(self, obj: LabeledObject, cfg: SceneConfig = SceneConfig()) -> None:
         self.obj = obj
         self.cfg = cfg
         self._build()

@@ -19,6 +19,7 @@ def main(argv: list[str] | None = None) -> None:
     import affsim.benchmarks.bad_inputs as package
 
     p = argparse.ArgumentParser(
+        prog="python -m affsim.benchmarks.bad_inputs",
         description=package.__doc__.splitlines()[0],
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )

@@ -102,7 +102,7 @@ def run(cfg: RLConfig) -> RLResult:
 
 
 def main(argv: list[str] | None = None) -> RLResult:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m affsim.benchmarks.rl", description=__doc__.splitlines()[0])
     d = RLConfig()
     p.add_argument("--seed", type=int, default=d.seed)
     p.add_argument(
