@@ -14,14 +14,20 @@ setup:
 demo: setup
 	$(PY) -m affsim.benchmarks.demo --out reports/demo
 
+# One pytest-xdist worker per core (TEST_WORKERS=0 runs in this process); a test
+# file stays on one worker (tests/conftest.py groups them) so its module
+# fixtures are built once.
+TEST_WORKERS ?= auto
+PYTEST := $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
+
 test: setup
 	$(VENV)/bin/ruff check .
-	$(PY) -m pytest -q
+	$(PYTEST)
 
-# The fast tier for the edit-test loop (a couple of minutes): no test marked slow.
+# The fast tier for the edit-test loop (<= 2 minutes on 2 cores): no test marked slow.
 test-fast: setup
 	$(VENV)/bin/ruff check .
-	$(PY) -m pytest -q -m "not slow"
+	$(PYTEST) -m "not slow"
 
 lint: setup
 	$(VENV)/bin/ruff check .

@@ -17,8 +17,7 @@ def _example():
     return module
 
 
-def test_the_example_imports_draws_and_grasps_the_kettle(tmp_path, monkeypatch, capsys) -> None:
-    monkeypatch.setenv("AFFSIM_CACHE_DIR", str(tmp_path / "coacd"))
+def test_the_example_imports_draws_and_grasps_the_kettle(tmp_path, shared_cache, capsys) -> None:
     rates = _example().main(tmp_path, episodes=2, model=None)
     printed = capsys.readouterr().out
     assert "Kettle: parts body, spout, handle" in printed and "mass 0.800 kg" in printed
@@ -27,11 +26,11 @@ def test_the_example_imports_draws_and_grasps_the_kettle(tmp_path, monkeypatch, 
     assert rates == {"oracle": 1.0}
 
 
+@pytest.mark.real_llm
 @pytest.mark.slow
-def test_the_example_with_the_trained_model(tmp_path, monkeypatch) -> None:
+def test_the_example_with_the_trained_model(tmp_path, shared_cache) -> None:
     # ~10 s: loads the default 3D-ADLLM (on 10 episodes it grasped the handle in 3, the
     # oracle in 10).
-    monkeypatch.setenv("AFFSIM_CACHE_DIR", str(tmp_path / "coacd"))
     model = "affsim.benchmarks.tasks:adllm"
     rates = _example().main(tmp_path, episodes=2, model=model)
     assert set(rates) == {"oracle", model} and 0.0 <= rates[model] <= 1.0

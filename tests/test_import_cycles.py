@@ -14,29 +14,9 @@ sub`` of a submodule is an edge to the submodule.
 from __future__ import annotations
 
 import ast
-import tomllib
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _package_dirs(root: Path) -> dict[str, Path]:
-    """Package name -> its folder: affsim/ and the package-dir entries of pyproject.toml."""
-    config = tomllib.loads((root / "pyproject.toml").read_text(encoding="utf-8"))
-    dirs = config["tool"]["setuptools"].get("package-dir", {})
-    return {"affsim": root / "affsim", **{k: root / v for k, v in dirs.items()}}
-
-
-def module_files(package_dirs: dict[str, Path]) -> dict[str, Path]:
-    """Every module's dotted name -> its file."""
-    modules: dict[str, Path] = {}
-    for package, folder in package_dirs.items():
-        for path in sorted(folder.rglob("*.py")):
-            parts = list(path.relative_to(folder).with_suffix("").parts)
-            if parts[-1] == "__init__":
-                parts.pop()
-            modules[".".join([package, *parts])] = path
-    return modules
+from tests.helpers import ROOT, module_files, package_dirs
 
 
 def _is_type_checking(node: ast.If) -> bool:
@@ -150,7 +130,7 @@ def _cycle_path(graph: dict[str, set[str]], group: set[str]) -> list[str]:
 
 
 def test_there_is_no_import_cycle_among_affsim_modules() -> None:
-    modules = module_files(_package_dirs(ROOT))
+    modules = module_files(package_dirs(ROOT))
     assert {"affsim.io", "affsim.envs.policies", "affsim.model.metrics"} <= modules.keys()
     assert "affsim.benchmarks.tasks" in modules
     cycles = find_cycles(import_graph(modules))

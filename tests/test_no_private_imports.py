@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import ast
 
-from test_import_cycles import ROOT, _package_dirs, module_files
+from tests.helpers import ROOT, module_files, package_dirs
 
 
 def private_imports_in(module: str, source: str) -> list[str]:
@@ -30,7 +30,7 @@ def private_imports_in(module: str, source: str) -> list[str]:
 def test_no_module_imports_a_private_name_of_another() -> None:
     found = [
         hit
-        for name, path in module_files(_package_dirs(ROOT)).items()
+        for name, path in module_files(package_dirs(ROOT)).items()
         for hit in private_imports_in(name, path.read_text(encoding="utf-8"))
     ]
     assert found == []

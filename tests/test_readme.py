@@ -50,6 +50,7 @@ def test_family_list_and_question_counts_are_current() -> None:
     ), "run python scripts/readme_tables.py"
 
 
+@pytest.mark.subprocess
 @pytest.mark.slow
 def test_the_tour_runs_as_printed(tmp_path: Path) -> None:
     blocks = re.findall(r"```python\n(.*?)```", README, re.S)

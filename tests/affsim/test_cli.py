@@ -44,6 +44,7 @@ def test_bad_cli_input_is_a_clear_error(capsys, tmp_path: Path) -> None:
     assert not (tmp_path / "x.png").exists()
 
 
+@pytest.mark.subprocess
 def test_console_script_is_installed() -> None:
     exe = Path(sys.executable).parent / "affsim"
     assert exe.exists(), "pip install -e . registers the affsim console script"

@@ -111,6 +111,7 @@ def test_both_evaluators_state_the_same_instruction_split_default(capsys) -> Non
         EvalConfig(instruction_split="closed", env_kwargs={"instruction_split": "open"})
 
 
+@pytest.mark.subprocess
 def test_version(tmp_path: Path) -> None:
     done = _affsim("--version", cwd=tmp_path)
     assert done.returncode == 0 and done.stdout.strip() == f"affsim {affsim.__version__}"
@@ -216,6 +217,7 @@ class _Evil:
         return (os.system, ("touch PWNED",))
 
 
+@pytest.mark.subprocess
 def test_an_unsafe_pickle_is_refused_through_the_console_script(tmp_path: Path) -> None:
     evil = tmp_path / "evil.pkl"
     evil.write_bytes(pickle.dumps(_Evil()))

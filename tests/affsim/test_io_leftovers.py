@@ -8,6 +8,8 @@ import subprocess
 import sys
 import textwrap
 
+import pytest
+
 from affsim.dataset.build import BuildConfig, build
 from affsim.io import remove_stale_temporaries
 
@@ -32,6 +34,7 @@ def test_only_atomic_write_temporaries_are_removed(tmp_path) -> None:
     assert remove_stale_temporaries(tmp_path / "missing") == []
 
 
+@pytest.mark.subprocess
 def test_a_write_killed_midway_leaves_what_remove_stale_temporaries_removes(tmp_path) -> None:
     # A real atomic write SIGKILLed between creating its temporary and the rename.
     code = textwrap.dedent(

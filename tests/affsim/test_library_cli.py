@@ -25,8 +25,8 @@ from affsim.library_cli import (
 
 
 @pytest.fixture(autouse=True)
-def _cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("AFFSIM_CACHE_DIR", str(tmp_path / "coacd"))
+def _cache(shared_cache):
+    """The session's cache folder: the kettle's CoACD pieces are computed once."""
 
 
 @pytest.fixture

@@ -29,8 +29,8 @@ pytestmark = pytest.mark.skipif(
 
 
 @pytest.fixture(autouse=True)
-def _cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("AFFSIM_CACHE_DIR", str(tmp_path / "coacd"))
+def _cache(shared_cache):
+    """The session's cache folder: the kettle's CoACD pieces are computed once."""
 
 
 def _run(argv, capsys) -> tuple[int, str, str]:

@@ -21,8 +21,7 @@ from affsim.sim.scene_model import OBJECT, SceneConfig, compile_model, model_key
 
 
 @pytest.fixture
-def kettle(tmp_path, monkeypatch):
-    monkeypatch.setenv("AFFSIM_CACHE_DIR", str(tmp_path / "coacd"))
+def kettle(tmp_path, shared_cache):
     mesh, labels = write_kettle(tmp_path / "src")
     return load_labeled_mesh(mesh, labels, category="Kettle", units="m", mass=0.8, friction=1.1)
 

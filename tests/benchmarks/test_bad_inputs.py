@@ -16,20 +16,24 @@ def _cmd(tmp_path, code: str, timeout_s: float = 20.0):
     return run_case(c, tmp_path, tmp_path, timeout_s)
 
 
+@pytest.mark.subprocess
 def test_a_sleeping_child_is_a_hang(tmp_path) -> None:
     r = _cmd(tmp_path, "import time; time.sleep(30)", timeout_s=2)
     assert r.outcome == "hang" and r.seconds == 2
 
 
+@pytest.mark.subprocess
 def test_an_aborting_child_is_a_crash(tmp_path) -> None:
     assert _cmd(tmp_path, "import os; os.abort()").outcome == "crash"
 
 
+@pytest.mark.subprocess
 def test_a_traceback_and_a_silent_exit_0_are_failures(tmp_path) -> None:
     assert _cmd(tmp_path, "raise ValueError('bad')").outcome == "traceback"
     assert _cmd(tmp_path, "print('fine')").outcome == "silent wrong result"
 
 
+@pytest.mark.subprocess
 def test_a_one_line_error_is_clear(tmp_path) -> None:
     code = (
         "import sys; print('affsim: error: --episodes must be >= 1', file=sys.stderr); sys.exit(2)"
@@ -57,6 +61,7 @@ def test_classify_python_results() -> None:
     assert classify(c, {"status": "returned", "ok": True, "detail": "x"})[0] == "correct behaviour"
 
 
+@pytest.mark.subprocess
 def test_a_real_case_runs_in_a_child(tmp_path) -> None:
     r = run_case(CASES["pickle calls os.system"], tmp_path, tmp_path, 60)
     assert r.outcome == "clear error", r
@@ -90,6 +95,7 @@ def test_the_report_counts_by_group_and_outcome(tmp_path) -> None:
     assert "| pickles | 2 | 1 | 0 | 0 | 0 | 0 | 1 | 0 |" in body
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("name", ["Touch-v0: action nan", "Touch-v0: action complex"])
 def test_env_action_cases_are_clear_errors(tmp_path, name) -> None:
     assert run_case(CASES[name], tmp_path, tmp_path, 60).outcome == "clear error"

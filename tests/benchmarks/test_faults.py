@@ -51,6 +51,7 @@ def test_folder_state_counts_shards(tmp_path) -> None:
     assert folder_state(tmp_path / "none") == "nothing"
 
 
+@pytest.mark.subprocess
 @pytest.mark.slow
 def test_a_killed_tiny_dataset_build_resumes_byte_identical(tmp_path) -> None:
     def cmd(out):

@@ -26,6 +26,7 @@ TINY = RLConfig(
 )
 
 
+@pytest.mark.subprocess
 def test_rl_benchmark_runs_end_to_end(tmp_path) -> None:
     results = tmp_path / "RESULTS.md"
     cfg = replace(TINY, out=str(tmp_path / "rl"), results=str(results))

@@ -1,10 +1,10 @@
-"""Fixtures of the env tests (helpers live in env_fixtures.py: a module named
-conftest would clash with the other test folders' conftest files)."""
+"""Fixtures of the env tests (helpers live in tests/envs/helpers.py)."""
 
 from __future__ import annotations
 
 import pytest
-from env_fixtures import ENV_IDS
+
+from tests.envs.helpers import ENV_IDS
 
 
 @pytest.fixture(params=ENV_IDS)

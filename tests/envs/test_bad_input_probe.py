@@ -1,4 +1,4 @@
-"""Bad inputs the probe (benchmarks/bad_inputs.py) found accepted: each is now a clear error."""
+"""Bad inputs the probe (benchmarks/bad_inputs/) found accepted: each is now a clear error."""
 
 from __future__ import annotations
 

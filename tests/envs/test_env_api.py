@@ -15,12 +15,12 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
-from env_fixtures import SMALL, make
 from gymnasium.envs.registration import EnvSpec
 from gymnasium.utils.env_checker import check_env, data_equivalence
 
 from affsim.envs import ENV_IDS
 from affsim.envs.registration import ENVS, ONE_STEP_ENV_IDS
+from tests.envs.helpers import SMALL, make
 
 every_id = pytest.mark.parametrize("env_id", ENV_IDS)
 
@@ -41,6 +41,7 @@ def test_registration_is_the_table_row(env_id: str) -> None:
     assert creator.args == (env_id,)  # the vector entry point builds this very id
 
 
+@pytest.mark.subprocess
 def test_module_prefix_registers_without_import() -> None:
     code = (
         "import gymnasium as gym\n"

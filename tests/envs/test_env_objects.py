@@ -24,11 +24,13 @@ KETTLE_MASS = 0.8
 
 
 @pytest.fixture(scope="module")
-def kettle_lib(tmp_path_factory):
+def kettle_lib(tmp_path_factory, session_cache_dir):
     root = tmp_path_factory.mktemp("kettle")
     mesh, labels = write_kettle(root / "src")
-    with warnings.catch_warnings():
+    # the session's cache: the kettle's CoACD pieces once, out of the user's ~/.cache
+    with warnings.catch_warnings(), pytest.MonkeyPatch.context() as mp:
         warnings.simplefilter("ignore")
+        mp.setenv("AFFSIM_CACHE_DIR", str(session_cache_dir))
         obj = load_labeled_mesh(mesh, labels, category="Kettle", units="m", mass=KETTLE_MASS)
     lib = root / "lib"
     write_object(lib, obj, "kettle")

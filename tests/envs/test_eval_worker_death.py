@@ -38,6 +38,7 @@ def _records(path: Path) -> list[dict]:
     return out
 
 
+@pytest.mark.subprocess
 @pytest.mark.slow
 def test_a_killed_worker_loses_no_record_and_the_run_finishes(tmp_path: Path) -> None:
     psutil = pytest.importorskip("psutil")

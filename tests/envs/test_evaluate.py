@@ -61,6 +61,7 @@ def test_bad_config() -> None:
         EvalConfig(episodes=0)
 
 
+@pytest.mark.subprocess
 @pytest.mark.slow
 def test_workers_run_the_same_episodes(tmp_path: Path) -> None:
     base = {"env": "affsim/Touch-v0", "policy": "oracle", "episodes": 3, "env_kwargs": SMALL}
@@ -87,7 +88,7 @@ def test_an_informed_predictor_factory_with_kwargs(tmp_path: Path) -> None:
             "--policy",
             "predictor",
             "--predictor",
-            "env_fixtures:top_of_category",
+            "tests.envs.helpers:top_of_category",
             "--predictor-kwargs",
             '{"fraction": 0.25}',
             "--episodes",

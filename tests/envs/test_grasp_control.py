@@ -9,7 +9,6 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
-from env_fixtures import SMALL
 from gymnasium.envs.registration import EnvSpec
 from gymnasium.utils.env_checker import check_env, data_equivalence
 
@@ -17,6 +16,7 @@ from affsim.envs import make_vec
 from affsim.envs.grasp_control import DOWN, GRIPPER_KEYS, TERMS, ControlConfig, hand_quat
 from affsim.envs.policies import OraclePolicy
 from affsim.envs.wrappers import EncodeInstruction, decode_instruction
+from tests.envs.helpers import SMALL
 
 ENV_ID = "affsim/GraspControl-v0"
 
@@ -180,6 +180,7 @@ def test_a_scripted_grasp_of_a_knife_handle_succeeds() -> None:
         env.step(np.zeros(5, dtype=np.float32))
 
 
+@pytest.mark.subprocess
 @pytest.mark.slow
 def test_sync_and_async_vector_envs_agree() -> None:
     def run(mode: str):

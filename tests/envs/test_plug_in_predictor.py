@@ -64,6 +64,7 @@ def _affsim() -> list[str]:
     return [str(script)]
 
 
+@pytest.mark.subprocess
 def test_one_command_from_a_scratch_folder(scratch: Path) -> None:
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env.update(HF_HUB_OFFLINE="1", MUJOCO_GL="egl", OMP_NUM_THREADS="1")
@@ -153,6 +154,7 @@ def test_bad_specs_are_one_line_errors(scratch: Path, capsys) -> None:
     assert "nope.py" in capsys.readouterr().err
 
 
+@pytest.mark.subprocess
 def test_a_users_model_py_does_not_replace_the_model_package(scratch: Path) -> None:
     # affsim's packages are affsim.envs and affsim.model, so a user's own
     # model.py / envs.py / benchmarks.py on the path shadows nothing of affsim

@@ -45,6 +45,7 @@ def _run(code: str, cwd: Path) -> str:
     return out.stdout.strip()
 
 
+@pytest.mark.subprocess
 def test_the_pth_registers_the_ids_when_gymnasium_is_imported(tmp_path: Path) -> None:
     site_dir = tmp_path / "site"
     site_dir.mkdir()
@@ -54,6 +55,7 @@ def test_the_pth_registers_the_ids_when_gymnasium_is_imported(tmp_path: Path) ->
     assert _run(PRELUDE + f"site.addsitedir({str(site_dir)!r}); " + CHECK, tmp_path) == "True False"
 
 
+@pytest.mark.subprocess
 def test_without_the_hook_the_ids_are_unknown(tmp_path: Path) -> None:
     assert _run(PRELUDE + CHECK, tmp_path) == "False False"
 
@@ -66,6 +68,7 @@ def test_setup_installed_the_hook_in_this_venv() -> None:
     assert str(Path(plugin_hook.__file__).resolve()) in pth.read_text()
 
 
+@pytest.mark.subprocess
 def test_the_pth_line_leaves_no_file_open(tmp_path: Path) -> None:
     site_dir = tmp_path / "site"
     site_dir.mkdir()

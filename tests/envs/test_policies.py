@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from env_fixtures import TopOfCategory, make
 
 from affsim.envs.policies import OraclePolicy, PredictorPolicy, RandomPolicy, make_policy
 from affsim.envs.predictor import Predictor, is_informed
+from tests.envs.helpers import TopOfCategory, make
 
 EPISODES = 4
 

@@ -18,6 +18,7 @@ SMALL = {"categories": ["Mug"], "n_points": 256, "n_cameras": 1}
 W, H = 160, 120  # even sizes: the H.264 encoder needs them
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("env_id", list(ENV_IDS))
 def test_record_video_writes_a_readable_clip(env_id: str, tmp_path: Path) -> None:
     env = gym.make(env_id, render_mode="rgb_array", render_width=W, render_height=H, **SMALL)

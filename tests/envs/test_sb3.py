@@ -5,9 +5,9 @@ from __future__ import annotations
 import warnings
 
 import pytest
-from env_fixtures import make
 
 from affsim.envs.wrappers import EncodeInstruction, decode_instruction
+from tests.envs.helpers import make
 
 env_checker = pytest.importorskip(
     "stable_baselines3.common.env_checker",

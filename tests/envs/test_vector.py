@@ -5,9 +5,9 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-from env_fixtures import SMALL
 
 from affsim.envs import make_vec
+from tests.envs.helpers import SMALL
 
 
 def _run(venv: gym.vector.VectorEnv) -> tuple[dict, dict]:
@@ -24,6 +24,7 @@ def _run(venv: gym.vector.VectorEnv) -> tuple[dict, dict]:
     return obs, info
 
 
+@pytest.mark.subprocess
 @pytest.mark.slow
 def test_sync_and_async_give_the_same_episodes(env_id: str) -> None:
     obs_s, info_s = _run(make_vec(env_id, 2, "sync", **SMALL))

@@ -23,7 +23,6 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
-from env_fixtures import SMALL
 from gymnasium.vector.utils import (
     create_shared_memory,
     read_from_shared_memory,
@@ -32,6 +31,7 @@ from gymnasium.vector.utils import (
 
 from affsim.envs import registration
 from affsim.envs.registration import InstructionText, SharedTexts
+from tests.envs.helpers import SMALL
 
 SCRIPT = Path(__file__).with_name("vector_paths.py")
 ROOT = SCRIPT.parents[2]
@@ -39,7 +39,7 @@ BAR_S = 60.0  # the issue's bar: a reset and a step within this, after a parent 
 TIMEOUT_S = 180  # the whole subprocess: imports, the parent's resets, workers, the path
 
 sys.path.insert(0, str(SCRIPT.parent))
-from vector_paths import PATHS, SAME_STEP_PATHS  # noqa: E402
+from tests.envs.vector_paths import PATHS, SAME_STEP_PATHS  # noqa: E402
 
 
 def _run_path(path: str) -> dict:
@@ -66,6 +66,7 @@ def _run_path(path: str) -> dict:
 
 
 # SB3's make_vec_env path costs ~14 s (it imports torch in each worker): full suite only.
+@pytest.mark.subprocess
 @pytest.mark.parametrize(
     "path",
     [
@@ -90,6 +91,7 @@ def test_vector_path_after_a_parent_render(path: str) -> None:
         assert out["next"] == out["expected_next"], out  # each next episode, reset in the step
 
 
+@pytest.mark.subprocess
 def test_a_foreign_gl_context_across_fork_is_an_error_not_a_hang() -> None:
     out = _run_path("foreign-context")
     assert out["error"] is not None and "spawn" in out["error"], out

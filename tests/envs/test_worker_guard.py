@@ -35,6 +35,7 @@ print("CLOSED2", round(time.perf_counter() - t, 2), venv.closed)
 """
 
 
+@pytest.mark.subprocess
 @pytest.mark.slow
 def test_a_killed_worker_is_named_and_close_returns(tmp_path) -> None:
     env = {**os.environ, "MUJOCO_GL": "egl", "HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1"}

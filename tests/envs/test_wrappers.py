@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from env_fixtures import make
 
 from affsim.envs.wrappers import EncodeInstruction, decode_instruction, encode_instruction
+from tests.envs.helpers import make
 
 
 def test_codes_round_trip() -> None:

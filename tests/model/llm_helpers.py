@@ -1,6 +1,6 @@
 """Shared helpers of the affsim.model.llm tests: prompt batches, a loss, one thread.
 
-Imported by name (``from llm_helpers import ...``); never a conftest.  A test
+Imported as ``from tests.model.llm_helpers import ...``.  A test
 module that imports :func:`one_thread` runs each of its tests on one thread.
 """
 

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import pytest
 import torch
-from model_fixtures import TINY_BACKBONE
 
 from affsim.model.adllm import AdllmConfig, AffordanceLLM
 from affsim.model.backbones.point_bert import PointBertConfig
 from affsim.model.llm import LlmConfig
 from affsim.model.rops import SegmenterConfig
+from tests.model.helpers import TINY_BACKBONE
 
 N = 128
 

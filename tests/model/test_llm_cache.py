@@ -16,11 +16,11 @@ from pathlib import Path
 
 import pytest
 import torch
-from llm_helpers import one_thread  # noqa: F401  (autouse: one intra-op thread)
 
 from affsim.model import llm
 from affsim.model.llm import AFF_TOKEN, ANSWER, LlmConfig, load_llm
 from affsim.model.llm import cache as llm_cache
+from tests.model.llm_helpers import one_thread  # noqa: F401  (autouse: one intra-op thread)
 
 # ---------------------------------------------------------------------- cache
 
@@ -103,6 +103,7 @@ def test_cache_root_default_and_missing_wheel(monkeypatch: pytest.MonkeyPatch) -
 # ---------------------------------------------------------------------- real SmolLM2
 
 
+@pytest.mark.real_llm
 @pytest.mark.slow
 def test_real_smollm2_answers_and_its_cache_is_reused(monkeypatch: pytest.MonkeyPatch) -> None:
     """The real model (default cache; the first run converts the GGUF, ~25 s)."""

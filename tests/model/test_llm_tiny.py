@@ -12,16 +12,16 @@ from pathlib import Path
 
 import pytest
 import torch
-from llm_helpers import (
+
+from affsim.model import llm
+from affsim.model.llm import AFF_TOKEN, ANSWER, LlmBundle, LlmConfig, load_llm
+from tests.model.llm_helpers import (
     TEXTS,
     answer_loss,
     chat_batch,
     one_thread,  # noqa: F401  (autouse: one intra-op thread)
     perturb_trainables,
 )
-
-from affsim.model import llm
-from affsim.model.llm import AFF_TOKEN, ANSWER, LlmBundle, LlmConfig, load_llm
 
 
 @pytest.fixture(scope="module")
@@ -265,6 +265,7 @@ def test_without_lora_only_the_aff_row_trains() -> None:
         )
 
 
+@pytest.mark.real_llm
 def test_untied_model_folder_trains_both_aff_rows(tiny: LlmBundle, tmp_path: Path) -> None:
     from transformers import LlamaConfig, LlamaForCausalLM
 

@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from model_fixtures import build_tiny_dataset
 
 from affsim import vocab
 from affsim.dataset.frames import from_z_up
@@ -16,6 +15,7 @@ from affsim.dataset.reader import IrasDataset
 from affsim.model.data import normalize_points as torch_normalize
 from affsim.model.eval_scoring import evaluate_predictor, predict_items
 from affsim.model.priors import CategoryPrior, WholeObject, chamfer, match_subset, normalize_points
+from tests.model.helpers import build_tiny_dataset
 
 
 @pytest.fixture(scope="module")

@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from model_fixtures import TINY_BACKBONE, TINY_TRAIN, build_tiny_dataset
 from safetensors.torch import load_file
 
 from affsim.model.checkpoint import load_checkpoint, read_info
 from affsim.model.predictor import AffordancePredictor
 from affsim.model.train import run_train
 from affsim.model.train_config import TrainConfig
+from tests.model.helpers import TINY_BACKBONE, TINY_TRAIN, build_tiny_dataset
 
 
 @pytest.fixture(scope="module")

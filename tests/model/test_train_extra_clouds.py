@@ -8,12 +8,12 @@ from pathlib import Path
 
 import pytest
 import torch
-from model_fixtures import TINY_BACKBONE, TINY_TRAIN, build_tiny_dataset
 from safetensors.torch import load_file
 
 from affsim.model.train import run_train
 from affsim.model.train_config import TrainConfig
 from affsim.model.train_setup import build_runtime
+from tests.model.helpers import TINY_BACKBONE, TINY_TRAIN, build_tiny_dataset
 
 
 @pytest.fixture(scope="module")

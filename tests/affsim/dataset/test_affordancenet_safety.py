@@ -124,6 +124,7 @@ def _shape(coordinate: object, label: object = None) -> list[dict]:
     ]
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("name", sorted(CRAFTED))
 def test_crafted_dtype_pickles_are_refused_not_a_memory_fault(tmp_path: Path, name: str) -> None:
     path = tmp_path / f"{name}.pkl"
@@ -153,6 +154,7 @@ def test_genuine_numeric_arrays_still_load(tmp_path: Path, protocol: int, dtype)
     assert out["s"] == arr[0, 0] and out["s"].dtype == arr.dtype
 
 
+@pytest.mark.subprocess
 def test_genuine_file_still_reads_in_a_subprocess(tmp_path: Path) -> None:
     path = tmp_path / "ok.pkl"
     xyz = np.zeros((4, 3), np.float32)

@@ -153,6 +153,7 @@ def test_config_validation_quotes_the_value() -> None:
         CoacdConfig(preprocess_mode="yes")
 
 
+@pytest.mark.subprocess
 def test_the_bounded_child_run_gives_the_same_pieces(tmp_path, l_shape) -> None:
     here = cc._run_coacd(l_shape.vertices, l_shape.faces, FAST)
     child = cc._run_coacd(l_shape.vertices, l_shape.faces, replace(FAST, timeout_s=300))
@@ -161,6 +162,7 @@ def test_the_bounded_child_run_gives_the_same_pieces(tmp_path, l_shape) -> None:
         assert np.array_equal(np.asarray(va, float), vb) and np.array_equal(np.asarray(fa), fb)
 
 
+@pytest.mark.subprocess
 def test_a_coacd_run_past_its_timeout_is_stopped_with_the_fixes(l_shape) -> None:
     # The child interpreter alone takes longer than this to start: CoACD never
     # finishes in time, and the run must end with an error, not run on.

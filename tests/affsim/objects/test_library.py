@@ -19,8 +19,14 @@ N_POINTS = 2048
 MIN_SHARE, MAX_SHARE = 0.005, 0.985
 # The fast tier (`make test-fast`) sweeps three families; `make test` all 23.
 FAST_CATEGORIES = ("Mug", "Knife", "Chair")
+# One xdist group per category: its 20 objects are built once (the cache
+# below is per process) and the 23 categories spread over the workers.
 ALL_CATEGORIES = [
-    pytest.param(c, marks=() if c in FAST_CATEGORIES else pytest.mark.slow)
+    pytest.param(
+        c,
+        marks=(pytest.mark.xdist_group(f"library-{c}"),)
+        + (() if c in FAST_CATEGORIES else (pytest.mark.slow,)),
+    )
     for c in vocab.CATEGORIES
 ]
 

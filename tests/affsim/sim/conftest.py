@@ -1,13 +1,13 @@
-"""Fixtures of the simulation tests (helpers live in sim_fixtures.py)."""
+"""Fixtures of the simulation tests (helpers live in tests/affsim/sim/helpers.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from sim_fixtures import two_part_box
 
 from affsim.objects import make_object
 from affsim.sim.scene import Scene
+from tests.affsim.sim.helpers import two_part_box
 
 
 @pytest.fixture

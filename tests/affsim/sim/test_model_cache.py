@@ -10,7 +10,6 @@ from typing import Any
 import numpy as np
 import pytest
 import trimesh
-from sim_fixtures import two_part_box
 
 from affsim.objects import LabeledObject, MassProperties, Part, make_object
 from affsim.sim.digest import digest
@@ -23,6 +22,7 @@ from affsim.sim.scene import (
     model_key,
     object_inputs,
 )
+from tests.affsim.sim.helpers import two_part_box
 
 
 def _with_material(obj: LabeledObject, material: str) -> LabeledObject:

@@ -5,13 +5,13 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from sim_fixtures import handle_grasp
 
 from affsim.sim import gripper as grip
 from affsim.sim.grasp_pose import GraspPose, hand_rotation
 from affsim.sim.gripper import mat_to_quat
 from affsim.sim.primitives import GraspConfig, finger_contacts, grasp
 from affsim.sim.scene import BLOWUPS, HAND_JOINT, INSTABILITY_WARNINGS, Scene
+from tests.affsim.sim.helpers import handle_grasp
 
 FAST = GraspConfig(hold_time=0.4)
 DOWN = mat_to_quat(hand_rotation([0, 0, -1], [0, 1, 0]))  # top-down hand

@@ -7,13 +7,13 @@ from dataclasses import replace
 
 import numpy as np
 from scipy.spatial import cKDTree
-from sim_fixtures import handle_grasp, two_part_box
 
 from affsim.objects import make_object
 from affsim.sim.grasp_pose import GraspPose, hand_rotation
 from affsim.sim.primitives import GraspConfig, grasp, touch
 from affsim.sim.scene import Scene, compile_model
 from affsim.sim.sensors import CameraConfig, PointCloudSensor
+from tests.affsim.sim.helpers import handle_grasp, two_part_box
 
 FAST = GraspConfig(hold_time=0.4)
 

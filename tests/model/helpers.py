@@ -1,6 +1,6 @@
 """Shared settings of the model tests: a tiny dataset and tiny model configs.
 
-Imported by name (``from model_fixtures import ...``); never a conftest.
+Imported as ``from tests.model.helpers import ...``.
 """
 
 from __future__ import annotations

@@ -34,5 +34,5 @@ class TopOfCategory:
 
 
 def top_of_category(fraction: float = 0.5) -> TopOfCategory:
-    """``env_fixtures:top_of_category`` for eval-policy's ``--predictor``."""
+    """``tests.envs.helpers:top_of_category`` for eval-policy's ``--predictor``."""
     return TopOfCategory(fraction)
