@@ -15,10 +15,10 @@ demo: setup
 	$(PY) -m affsim.benchmarks.demo --out reports/demo
 
 # One pytest-xdist worker per core (TEST_WORKERS=0 runs in this process); a test
-# file stays on one worker (tests/conftest.py groups them) so its module
-# fixtures are built once.
+# file stays on one worker so its module fixtures are built once, the heaviest
+# files first (tests/conftest.py schedules and orders them).
 TEST_WORKERS ?= auto
-PYTEST := $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
+PYTEST := $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
 
 test: setup
 	$(VENV)/bin/ruff check .

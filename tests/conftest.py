@@ -95,15 +95,47 @@ if _AUTO not in sys.modules:
     sys.meta_path.insert(0, _CountRealLlmLoads())
 
 
-@pytest.hookimpl(tryfirst=True)
+# Files whose parametrised tests go to the xdist workers one parameter at a
+# time (the library sweep: one unit per category, so the 23 families spread
+# over the workers and each category's objects are still built once).
+SPLIT_BY_PARAMETER = ("tests/affsim/objects/test_library.py",)
+
+
+def work_unit(nodeid: str) -> str:
+    """The xdist work unit of a test: its file, or file and parameter for SPLIT_BY_PARAMETER."""
+    path = nodeid.split("::")[0]
+    if path in SPLIT_BY_PARAMETER and nodeid.endswith("]"):
+        return f"{path}[{nodeid.rsplit('[', 1)[1]}"
+    return path
+
+
+def pytest_xdist_make_scheduler(config, log):
+    """``--dist loadfile``: a test file goes to one worker whole, so its module
+    fixtures (a tiny dataset, a 4-step training run) are built once; the
+    files in SPLIT_BY_PARAMETER go per parameter (:func:`work_unit`).
+    (Not xdist's loadgroup: with pytest 9 its group suffix never reaches the
+    node ids, and every test became its own unit.)"""
+    if config.getvalue("dist") != "loadfile":
+        return None
+    from xdist.scheduler import LoadScopeScheduling
+
+    class FileScheduling(LoadScopeScheduling):
+        def _split_scope(self, nodeid: str) -> str:
+            return work_unit(nodeid)
+
+    return FileScheduling(config, log)
+
+
 def pytest_collection_modifyitems(config, items):
-    """Under ``--dist loadgroup`` a test file goes to one xdist worker whole,
-    so its module fixtures (a tiny dataset, a training run) are built once; a
-    test that names its own ``xdist_group`` (the library sweep, per category)
-    is spread on its own.  Runs before xdist reads the groups."""
+    """Heaviest work units first, so that no long one starts last while the
+    other worker idles (``make test`` passes --no-loadscope-reorder, which
+    keeps this order): units with more slow tests first, then as collected.
+    Every worker sorts the same collection the same way."""
+    slow: Counter[str] = Counter()
     for item in items:
-        if item.get_closest_marker("xdist_group") is None:
-            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
+        slow[work_unit(item.nodeid)] += item.get_closest_marker("slow") is not None
+    rank = {u: i for i, u in enumerate(dict.fromkeys(work_unit(it.nodeid) for it in items))}
+    items.sort(key=lambda it: (-slow[work_unit(it.nodeid)], rank[work_unit(it.nodeid)]))
 
 
 _BEFORE: dict[str, Counter[str]] = {}

@@ -25,3 +25,11 @@ def module_files(package_dirs: dict[str, Path]) -> dict[str, Path]:
                 parts.pop()
             modules[".".join([package, *parts])] = path
     return modules
+
+
+def sweep(values, fast=1) -> list:
+    """pytest params over ``values``: the first ``fast`` run in the fast tier,
+    the rest are marked slow (``make test`` runs them all)."""
+    import pytest
+
+    return [pytest.param(v, marks=() if i < fast else pytest.mark.slow) for i, v in enumerate(values)]

@@ -6,6 +6,7 @@ import pytest
 
 from affsim import vocab
 from affsim.cli import ShowConfig, main, run_objects, run_show
+from tests.helpers import sweep
 
 
 def test_objects_lists_every_category_and_part(capsys) -> None:
@@ -22,7 +23,7 @@ def test_objects_markdown_table_has_a_row_per_part() -> None:
     assert len(rows) == 1 + 3  # header + body, rim, handle
 
 
-@pytest.mark.parametrize("category", vocab.CATEGORIES)
+@pytest.mark.parametrize("category", sweep(vocab.CATEGORIES, fast=2))
 def test_show_renders_every_category(category: str, tmp_path: Path) -> None:
     aff = vocab.category_affordances(category)[0]
     out = run_show(ShowConfig(category, 1, aff, tmp_path / "x.png", 600, False))

@@ -217,6 +217,7 @@ class _Evil:
         return (os.system, ("touch PWNED",))
 
 
+@pytest.mark.slow
 @pytest.mark.subprocess
 def test_an_unsafe_pickle_is_refused_through_the_console_script(tmp_path: Path) -> None:
     evil = tmp_path / "evil.pkl"

@@ -17,6 +17,7 @@ print("rendered")
 """
 
 
+@pytest.mark.slow
 @pytest.mark.subprocess
 def test_a_rendering_process_exits_without_a_del_traceback(tmp_path) -> None:
     env = {**os.environ, "MUJOCO_GL": "egl", "HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1"}

@@ -178,6 +178,7 @@ def test_import_config_refuses_mismatched_arguments(tmp_path, kettle_files) -> N
         ImportConfig(mesh=mesh, labels=mesh, category="Ket/tle", out=tmp_path / "lib")
 
 
+@pytest.mark.slow
 def test_import_check_runs_the_oracle_on_the_object(tmp_path, kettle_files) -> None:
     # About 5 s: 3 Grasp-v0 episodes for each of grasp and wrap_grasp.
     mesh, labels = kettle_files

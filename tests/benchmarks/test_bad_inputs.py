@@ -95,6 +95,7 @@ def test_the_report_counts_by_group_and_outcome(tmp_path) -> None:
     assert "| pickles | 2 | 1 | 0 | 0 | 0 | 0 | 1 | 0 |" in body
 
 
+@pytest.mark.slow
 @pytest.mark.subprocess
 @pytest.mark.parametrize("name", ["Touch-v0: action nan", "Touch-v0: action complex"])
 def test_env_action_cases_are_clear_errors(tmp_path, name) -> None:

@@ -13,6 +13,7 @@ pytest.importorskip("moviepy", reason="the video extra (pip install -e '.[video]
 iio = pytest.importorskip("imageio.v3")
 
 
+@pytest.mark.slow
 @pytest.mark.subprocess
 def test_the_clip_of_an_executed_grasp(tmp_path: Path) -> None:
     cfg = ClipConfig(out=str(tmp_path), width=160, height=120, fps=10)

@@ -125,6 +125,7 @@ def test_lost_above_chance() -> None:
     assert np.isnan(segmentation.lost_above_chance(row, None))
 
 
+@pytest.mark.slow
 @pytest.mark.subprocess
 def test_prior_data_default_is_the_recorded_training_data(eval_data, tmp_path) -> None:
     ckpt = tmp_path / "checkpoints"

@@ -21,8 +21,10 @@ from gymnasium.utils.env_checker import check_env, data_equivalence
 from affsim.envs import ENV_IDS
 from affsim.envs.registration import ENVS, ONE_STEP_ENV_IDS
 from tests.envs.helpers import SMALL, make
+from tests.helpers import sweep
 
-every_id = pytest.mark.parametrize("env_id", ENV_IDS)
+# Touch-v0 and Grasp-v0 in the fast tier, every other id in the full suite.
+every_id = pytest.mark.parametrize("env_id", sweep(ENV_IDS, fast=2))
 
 
 def test_ids_are_registered() -> None:

@@ -126,6 +126,7 @@ def test_procedural_episodes_report_their_object_id() -> None:
     assert info["object_id"] == f"Mug/{info['object_seed']}"
 
 
+@pytest.mark.slow
 def test_oracle_grasps_the_kettle_by_its_handle(kettle_lib) -> None:
     # Bar (issue 15): >= 9/10 in Grasp-v0 with pinned seeds 0..9 (measured 10/10, and
     # 20/20 over seeds 0..19); about 8 s.

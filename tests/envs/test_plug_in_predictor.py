@@ -154,6 +154,7 @@ def test_bad_specs_are_one_line_errors(scratch: Path, capsys) -> None:
     assert "nope.py" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 @pytest.mark.subprocess
 def test_a_users_model_py_does_not_replace_the_model_package(scratch: Path) -> None:
     # affsim's packages are affsim.envs and affsim.model, so a user's own

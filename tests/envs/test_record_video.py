@@ -10,6 +10,7 @@ import pytest
 from gymnasium.wrappers import RecordVideo
 
 from affsim.envs.registration import ENV_IDS
+from tests.helpers import sweep
 
 pytest.importorskip("moviepy", reason="the video extra (pip install -e '.[video]')")
 iio = pytest.importorskip("imageio.v3")
@@ -19,7 +20,7 @@ W, H = 160, 120  # even sizes: the H.264 encoder needs them
 
 
 @pytest.mark.subprocess
-@pytest.mark.parametrize("env_id", list(ENV_IDS))
+@pytest.mark.parametrize("env_id", sweep(ENV_IDS))  # Touch-v0 fast, the rest slow
 def test_record_video_writes_a_readable_clip(env_id: str, tmp_path: Path) -> None:
     env = gym.make(env_id, render_mode="rgb_array", render_width=W, render_height=H, **SMALL)
     env = RecordVideo(

@@ -64,6 +64,7 @@ def test_a_stroke_inside_a_shut_refrigerator_fails() -> None:
         env.close()
 
 
+@pytest.mark.slow
 def test_no_category_succeeds_from_under_the_table() -> None:
     env = make("affsim/Touch-v0", categories=list(vocab.CATEGORIES), n_points=128)
     try:

@@ -65,12 +65,14 @@ def _run_path(path: str) -> dict:
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-# SB3's make_vec_env path costs ~14 s (it imports torch in each worker): full suite only.
+# One path in the fast tier (gym.make_vec with the async default, the one users call);
+# the others, SB3's make_vec_env (~14 s: it imports torch in each worker) among them,
+# in the full suite.
 @pytest.mark.subprocess
 @pytest.mark.parametrize(
     "path",
     [
-        pytest.param(p, marks=pytest.mark.slow if p == "sb3-make_vec_env" else ())
+        pytest.param(p, marks=pytest.mark.slow if p != "gym.make_vec-async" else ())
         for p in PATHS
         if p != "foreign-context"
     ],
@@ -91,6 +93,7 @@ def test_vector_path_after_a_parent_render(path: str) -> None:
         assert out["next"] == out["expected_next"], out  # each next episode, reset in the step
 
 
+@pytest.mark.slow
 @pytest.mark.subprocess
 def test_a_foreign_gl_context_across_fork_is_an_error_not_a_hang() -> None:
     out = _run_path("foreign-context")

@@ -76,6 +76,7 @@ def _built(cfg: TrainConfig):
     return build_runtime(cfg, torch.device("cpu")).model
 
 
+@pytest.mark.slow
 def test_init_from_a_wrong_checkpoint_is_refused(runs, tmp_path) -> None:
     # a 3D-ADLLM of another configuration cannot warm-start this one
     other = {**runs["base"], "point_groups": 4}
@@ -86,6 +87,7 @@ def test_init_from_a_wrong_checkpoint_is_refused(runs, tmp_path) -> None:
         TrainConfig(data="d", out="o")
 
 
+@pytest.mark.slow
 def test_resume_continues_exactly(runs, data, tmp_path) -> None:
     base = {**runs["base"], "init_from": str(runs["rops"])}  # the settings of runs["iras"]
     stopped = run_train(TrainConfig(out=str(tmp_path / "b"), **base), progress=False, stop_after=3)
@@ -99,6 +101,7 @@ def test_resume_continues_exactly(runs, data, tmp_path) -> None:
         run_train(TrainConfig(out=str(tmp_path / "b"), **{**base, "lr": 1e-2}), progress=False)
 
 
+@pytest.mark.slow
 def test_a_damaged_run_is_refused_a_moved_one_resumes(runs, tmp_path) -> None:
     import shutil
 
@@ -247,6 +250,7 @@ def test_release_copy_loads_like_the_original(runs, tmp_path) -> None:
         assert torch.allclose(v.float(), b.state_dict()[k].float(), atol=1e-2, rtol=1e-2), k
 
 
+@pytest.mark.slow
 def test_cli_trains_an_ablation_and_evaluates_it(data, tmp_path) -> None:
     import json as _json
 
@@ -358,6 +362,7 @@ def _tiny() -> dict:
     return dict(TINY_TRAIN, steps=2, backbone_overrides=TINY_BACKBONE)
 
 
+@pytest.mark.slow
 def test_frozen_backbone_and_learning_rate_groups(runs, data, tmp_path) -> None:
     base = {**_tiny(), "init_from": str(runs["rops"]), "data": str(data)}
     cfg = TrainConfig(
@@ -447,6 +452,7 @@ def test_rops_trains_with_several_parts_per_cloud(data, tmp_path) -> None:
     assert all(np.isfinite(r["mask"]) and np.isfinite(r["dense"]) for r in rows if "loss" in r)
 
 
+@pytest.mark.slow
 def test_the_papers_configuration_trains_on_the_tiny_model(tmp_path) -> None:
     """The whole LLM with LoRA on every layer, 2048 points and the paper's mask
     path alone (no label route, no affordance head) stay selectable."""

@@ -48,6 +48,7 @@ def _rows(ckpt: Path) -> list[dict]:
     return [json.loads(x) for x in lines if '"loss"' in x]
 
 
+@pytest.mark.slow
 def test_dense_clouds_train_the_backbone_deterministically(base, rops, tmp_path) -> None:
     cfg = {**base, "init_from": str(rops), "freeze_backbone": False}
     plain = run_train(TrainConfig(out=str(tmp_path / "p"), **cfg), progress=False).checkpoint
@@ -67,6 +68,7 @@ def test_dense_clouds_train_the_backbone_deterministically(base, rops, tmp_path)
     assert all("dense_extra" not in r for r in _rows(plain))
 
 
+@pytest.mark.slow
 def test_dense_clouds_resume_exactly(base, rops, tmp_path) -> None:
     cfg = TrainConfig(out=str(tmp_path / "r"), init_from=str(rops), dense_clouds=2, **base)
     whole = run_train(
@@ -89,6 +91,7 @@ def test_dense_clouds_need_a_dense_head() -> None:
         TrainConfig(data="d", out="o", no_rops=True, dense_clouds=-1)
 
 
+@pytest.mark.slow
 def test_warm_start_holds_every_trained_weight(base, rops, tmp_path) -> None:
     first = run_train(
         TrainConfig(out=str(tmp_path / "a"), init_from=str(rops), **base), progress=False

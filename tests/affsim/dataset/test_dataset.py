@@ -51,6 +51,7 @@ def test_manifest_counts_and_disjoint_splits(dataset: Path) -> None:
     assert m["shapes_per_category"]["test"]["Mug"] >= 1
 
 
+@pytest.mark.slow
 def test_build_is_deterministic_and_resumes(dataset: Path, tmp_path: Path) -> None:
     other = tmp_path / "again"
     cfg = _cfg(other)
@@ -68,6 +69,7 @@ def test_build_is_deterministic_and_resumes(dataset: Path, tmp_path: Path) -> No
                 assert np.array_equal(a[k], b[k]), (spec.relpath, k)
 
 
+@pytest.mark.slow
 def test_resume_with_other_settings_is_refused(dataset: Path) -> None:
     with pytest.raises(ValueError, match="other settings"):
         build(_cfg(dataset, seed=3), progress=False)

@@ -53,6 +53,7 @@ def _first_train(root: Path, category: str = "Mug") -> dict:
     )
 
 
+@pytest.mark.slow
 def test_manifest_records_each_shards_checksum_and_builds_are_byte_identical(
     built: Path, tmp_path: Path
 ) -> None:

@@ -17,16 +17,12 @@ N_POINTS = 2048
 # A region must cover at least this share of the visible surface, and at most
 # this share (a region that is the whole object tells a model nothing).
 MIN_SHARE, MAX_SHARE = 0.005, 0.985
-# The fast tier (`make test-fast`) sweeps three families; `make test` all 23.
-FAST_CATEGORIES = ("Mug", "Knife", "Chair")
-# One xdist group per category: its 20 objects are built once (the cache
-# below is per process) and the 23 categories spread over the workers.
+# The fast tier (`make test-fast`) sweeps one family; `make test` all 23.
+FAST_CATEGORIES = ("Mug",)
+# Under xdist each category is its own work unit (tests/conftest.py,
+# SPLIT_BY_PARAMETER): its 20 objects are built once by the cache below.
 ALL_CATEGORIES = [
-    pytest.param(
-        c,
-        marks=(pytest.mark.xdist_group(f"library-{c}"),)
-        + (() if c in FAST_CATEGORIES else (pytest.mark.slow,)),
-    )
+    pytest.param(c, marks=() if c in FAST_CATEGORIES else pytest.mark.slow)
     for c in vocab.CATEGORIES
 ]
 
