@@ -25,9 +25,9 @@ from tests.model.llm_helpers import (
 
 
 @pytest.fixture(scope="module")
-def tiny() -> LlmBundle:
-    """A shared tiny bundle; tests that change weights load their own."""
-    return load_llm(LlmConfig(backend="tiny"))
+def tiny(tiny_llm: LlmBundle) -> LlmBundle:
+    """The session's tiny bundle (tests/model/conftest.py); tests that change weights load their own."""
+    return tiny_llm
 
 
 def test_aff_token_is_one_special_token(tiny: LlmBundle) -> None:

@@ -15,12 +15,11 @@ from affsim.dataset.reader import IrasDataset
 from affsim.model.data import normalize_points as torch_normalize
 from affsim.model.eval_scoring import evaluate_predictor, predict_items
 from affsim.model.priors import CategoryPrior, WholeObject, chamfer, match_subset, normalize_points
-from tests.model.helpers import build_tiny_dataset
 
 
 @pytest.fixture(scope="module")
-def data(tmp_path_factory) -> Path:
-    return build_tiny_dataset(tmp_path_factory.mktemp("prior_ds"))
+def data(tiny_dataset: Path) -> Path:
+    return tiny_dataset  # the session's (tests/model/conftest.py): read only
 
 
 def _clouds(data: Path, split: str, category: str):

@@ -15,12 +15,12 @@ from affsim.model.checkpoint import load_checkpoint, read_info
 from affsim.model.predictor import AffordancePredictor
 from affsim.model.train import run_train
 from affsim.model.train_config import TrainConfig
-from tests.model.helpers import TINY_BACKBONE, TINY_TRAIN, build_tiny_dataset
+from tests.model.helpers import TINY_BACKBONE, TINY_TRAIN
 
 
 @pytest.fixture(scope="module")
-def data(tmp_path_factory) -> Path:
-    return build_tiny_dataset(tmp_path_factory.mktemp("train_ds"))
+def data(tiny_dataset: Path) -> Path:
+    return tiny_dataset  # the session's (tests/model/conftest.py): read only
 
 
 @pytest.fixture(scope="module")

@@ -13,12 +13,12 @@ from safetensors.torch import load_file
 from affsim.model.train import run_train
 from affsim.model.train_config import TrainConfig
 from affsim.model.train_setup import build_runtime
-from tests.model.helpers import TINY_BACKBONE, TINY_TRAIN, build_tiny_dataset
+from tests.model.helpers import TINY_BACKBONE, TINY_TRAIN
 
 
 @pytest.fixture(scope="module")
-def data(tmp_path_factory) -> Path:
-    return build_tiny_dataset(tmp_path_factory.mktemp("extra_ds"))
+def data(tiny_dataset: Path) -> Path:
+    return tiny_dataset  # the session's (tests/model/conftest.py): read only
 
 
 @pytest.fixture(scope="module")
