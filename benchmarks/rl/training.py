@@ -11,6 +11,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 from tqdm import tqdm
 
@@ -119,6 +120,9 @@ def train(run: Run, cfg: RLConfig) -> Curve:
         device="cpu",
         verbose=0,
     )
+    # A logger with no outputs: SB3's default makes an empty /tmp/SB3-<date> folder
+    # on every learn() (the curves are recorded by the callback instead).
+    model.set_logger(Logger(folder=None, output_formats=[]))
 
     def on_eval(step: int) -> None:
         act = lambda o: model.predict(o, deterministic=True)[0]  # noqa: E731
