@@ -4,18 +4,15 @@ affsim must not import model, so its CLI finds these through the
 ``affsim.commands`` entry-point group (pyproject.toml): each entry point is a
 function that adds one subparser and sets its ``handler(args) -> str``.
 ``affsim --help`` loads every entry point, so this module imports only
-argparse; the work (torch, the model) is imported when a command runs.
+argparse and affsim.instructions (for the shared help text, ~0.1 s with
+numpy); the work (torch, the model) is imported when a command runs.
 """
 
 from __future__ import annotations
 
 import argparse
 
-# As eval-policy's (envs.commands), which model/ must not import.
-INSTRUCTION_SPLIT_HELP = (
-    "questions: train, closed, paraphrase or open (default: closed, the held-out "
-    "questions of 3D-AffordanceLLM; train with --split train)"
-)
+from affsim.instructions import INSTRUCTION_SPLIT_HELP
 
 
 def add_eval_seg(sub: argparse._SubParsersAction) -> None:
