@@ -15,7 +15,11 @@ import sys
 
 from affsim.envs.policies import POLICIES
 from affsim.envs.registration import ENV_IDS, ONE_STEP_ENV_IDS
-from affsim.instructions import INSTRUCTION_SPLIT_HELP
+
+INSTRUCTION_SPLIT_HELP = (
+    "questions: train, closed, paraphrase or open (default: closed, the held-out "
+    "questions of 3D-AffordanceLLM; train with --split train)"
+)
 
 
 def add_eval_policy(sub: argparse._SubParsersAction) -> None:

@@ -4,15 +4,20 @@ affsim must not import model, so its CLI finds these through the
 ``affsim.commands`` entry-point group (pyproject.toml): each entry point is a
 function that adds one subparser and sets its ``handler(args) -> str``.
 ``affsim --help`` loads every entry point, so this module imports only
-argparse and affsim.instructions (for the shared help text, ~0.1 s with
-numpy); the work (torch, the model) is imported when a command runs.
+argparse; the work (torch, the model) is imported when a command runs.
 """
 
 from __future__ import annotations
 
 import argparse
 
-from affsim.instructions import INSTRUCTION_SPLIT_HELP
+# As eval-policy's (envs.commands), which model/ must not import; a copy rather than
+# an import of affsim.instructions, so that `affsim --help` loads only argparse here
+# (tests/model/test_evaluation.py holds this module to that).
+INSTRUCTION_SPLIT_HELP = (
+    "questions: train, closed, paraphrase or open (default: closed, the held-out "
+    "questions of 3D-AffordanceLLM; train with --split train)"
+)
 
 
 def add_eval_seg(sub: argparse._SubParsersAction) -> None:

@@ -40,7 +40,6 @@ __all__ = [
     "ANSWER",
     "HELD_OUT_SYNONYMS",
     "INSTRUCTION_SPLITS",
-    "INSTRUCTION_SPLIT_HELP",
     "STYLES",
     "TRAIN_SYNONYMS",
     "InstructionSplit",
@@ -57,11 +56,6 @@ ANSWER = f"Sure, it is {AFF_TOKEN}."
 
 InstructionSplit = Literal["train", "closed", "paraphrase", "open"]
 INSTRUCTION_SPLITS: tuple[str, ...] = ("train", "closed", "paraphrase", "open")
-# The --instruction-split help of affsim eval-policy and eval-seg.
-INSTRUCTION_SPLIT_HELP = (
-    "questions: train, closed, paraphrase or open (default: closed, the held-out "
-    "questions of 3D-AffordanceLLM; train with --split train)"
-)
 Style = Literal["reasoning", "template", "both"]
 STYLES: tuple[str, ...] = ("reasoning", "template", "both")
 
