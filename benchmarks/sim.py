@@ -25,7 +25,7 @@ from affsim.objects import make_object
 from affsim.sim.grasp_pose import GraspPose, hand_rotation
 from affsim.sim.physics import HOLD_SLIP_BOUND
 from affsim.sim.primitives import GraspConfig, grasp, touch
-from affsim.sim.scene import Scene
+from affsim.sim.scene import Scene, SceneConfig
 from affsim.sim.sensors import CameraConfig, PointCloudSensor
 
 
@@ -51,16 +51,18 @@ def _rotate(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
     return out
 
 
-def hold_slip(seeds: range) -> list[tuple[float, float]]:
+def hold_slip(seeds: range, scene_cfg: SceneConfig = SceneConfig()) -> list[tuple[float, float]]:
     """Per seed: (slip at the grasped point (m), pivot angle (deg)) over a 3 s hold.
 
     Slip follows the object's material point that sat at the TCP when the
     hold began: how far it has moved away from the TCP by the end.  Turning
     about the grasp (a hung mug pivots a little) is reported as an angle.
+    A grasp that fails gives (nan, nan).  ``scene_cfg`` sets the physics
+    (``python -m affsim.benchmarks.noslip`` varies its noslip iterations).
     """
     out = []
     for seed in seeds:
-        scene = Scene(make_object("Mug", seed))
+        scene = Scene(make_object("Mug", seed), scene_cfg)
         scene.place_object(np.zeros(3), 0.0)
         cfg = GraspConfig(hold_time=3.0, record_every=5)
         res = grasp(scene, handle_pose(scene), cfg)
