@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import mmap
 import os
 import threading
 from pathlib import Path
@@ -37,7 +38,11 @@ def test_the_sampler_reads_this_process() -> None:
 def test_the_sampler_sees_fds_memory_and_threads_come_and_go(tmp_path) -> None:
     before = sample_process()
     files = [open(tmp_path / f"{i}", "w") for i in range(5)]
-    block = bytearray(200 * 1024 * 1024)  # touched: resident
+    # A fresh anonymous mapping, touched page by page: resident, whatever the
+    # allocator holds.  (A bytearray can come from heap memory that an earlier
+    # test freed and is still resident; in a long-lived xdist worker RSS then
+    # did not move.)
+    block = mmap.mmap(-1, 200 * 1024 * 1024)
     block[::4096] = b"x" * len(block[::4096])
     stop = threading.Event()
     t = threading.Thread(target=stop.wait)
@@ -51,7 +56,7 @@ def test_the_sampler_sees_fds_memory_and_threads_come_and_go(tmp_path) -> None:
     assert during.rss_mb - before.rss_mb > 150
     assert during.threads_os == before.threads_os + 1
     assert during.threads_py == before.threads_py + 1
-    del block
+    block.close()
 
 
 def _series(slope_mb_per_1000: float, fds=lambda ep: 6, warm_noise: float = 300.0) -> list[Sample]:
