@@ -5,6 +5,8 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -30,6 +32,4 @@ def module_files(package_dirs: dict[str, Path]) -> dict[str, Path]:
 def sweep(values, fast=1) -> list:
     """pytest params over ``values``: the first ``fast`` run in the fast tier,
     the rest are marked slow (``make test`` runs them all)."""
-    import pytest
-
     return [pytest.param(v, marks=() if i < fast else pytest.mark.slow) for i, v in enumerate(values)]
