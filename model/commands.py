@@ -154,6 +154,12 @@ def add_train(sub: argparse._SubParsersAction) -> None:
         default=0,
         help="rops/adllm: extra clouds per step that train only the backbone's dense label head",
     )
+    p.add_argument(
+        "--dense-only",
+        action="store_true",
+        help="rops/adllm: train only the backbone and its dense label head on the "
+        "--dense-clouds clouds (everything else stays as --init-from left it)",
+    )
     p.add_argument("--no-augment", action="store_true", help="no rotation/scale/jitter/density")
     p.add_argument(
         "--free-rotation",

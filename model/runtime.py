@@ -118,6 +118,18 @@ class ModelRuntime:
             raise ValueError(f"a {self.kind} model has no dense label head")
         return dense_label_loss(segmenter.dense_logits(points).float(), labels)
 
+    def has_dense_head(self) -> bool:
+        """Whether the model's segmenter carries the dense label head."""
+        segmenter = getattr(self.model, "segmenter", None)
+        return self.kind in ("rops", "adllm") and getattr(segmenter, "dense", None) is not None
+
+    @torch.no_grad()
+    def dense_scores(self, xyz: torch.Tensor) -> torch.Tensor:
+        """The dense head's label probabilities (B, N, 18) of normalised clouds (B, N, 3)."""
+        if not self.has_dense_head():
+            raise ValueError(f"this {self.kind} model has no dense label head")
+        return self.model.segmenter.dense_logits(xyz).sigmoid()
+
     @torch.no_grad()
     def scores(self, xyz: torch.Tensor, texts: list[str]) -> torch.Tensor:
         """Per-point probabilities (B, N) for normalised points (B, N, 3).

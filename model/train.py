@@ -229,13 +229,21 @@ def run_train(
         desc=f"train {cfg.kind}",
     )
     running: dict[str, list[float]] = {}
-    groups = train.cloud_groups() if cfg.prompts_per_cloud > 1 else None
+    # A dense-only run draws clouds (each view once an epoch), not items.
+    groups = train.cloud_groups() if cfg.prompts_per_cloud > 1 or cfg.dense_only else None
     for step in bar:
-        epoch, batch = training_batch(cfg, train, groups, step, augment)
-        batch = batch.to(device)
+        if cfg.dense_only:
+            # no question is asked: only the epoch of the item stream is needed
+            epoch, batch = step * cfg.dense_clouds // max(1, len(groups or train)), None
+        else:
+            epoch, batch = training_batch(cfg, train, groups, step, augment)
+            batch = batch.to(device)
         runtime.model.train()
         torch.manual_seed(cfg.seed * 1_000_003 + step)
-        loss, terms = runtime.losses(batch, weights, loss_w)
+        if cfg.dense_only:
+            loss, terms = torch.zeros(()), {}
+        else:
+            loss, terms = runtime.losses(batch, weights, loss_w)
         if cfg.dense_clouds:
             points, labels = dense_batch(cfg, train, groups, step, augment)
             extra = cfg.dense_weight * runtime.dense_loss(points.to(device), labels.to(device))

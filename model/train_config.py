@@ -49,6 +49,15 @@ class TrainConfig:
     # (train and test IoU alike) while an IRAS step spends 55% of its time in
     # the LLM, so these buy backbone supervision at a fraction of a full item.
     dense_clouds: int = 0
+    # rops/adllm: train only the point backbone and its dense label head, on
+    # dense_clouds clouds per step; every other weight (LLM, LoRA, decoder,
+    # heads) stays as init_from left it.  Why: the released 2-hour recipe's
+    # backbone, trained with every loss at once, gave the asked affordance's
+    # dense map 56.4 val mIoU^i (the routing picked the right map for 98% of
+    # questions, so this capped the mask); 12 minutes of dense-only steps (one
+    # thread, 16 clouds a step) reached 62.1 from random weights and 67.8 from
+    # that backbone.
+    dense_only: bool = False
     label_route: bool = True  # adllm: weigh the dense label maps by the affordance head
     llm_lr_scale: float = 1.0  # adllm: lr factor of LoRA and the <AFF> rows
     backbone_lr_scale: float = 1.0  # adllm: lr factor of the ROPS-initialised point backbone
@@ -114,6 +123,14 @@ class TrainConfig:
                 "dense_clouds trains the dense label head of ROPS and 3D-ADLLM: it needs "
                 f"dense_weight > 0 and model adllm (got dense_weight {self.dense_weight}, "
                 f"model {self.model!r})"
+            )
+        if self.dense_only and not self.dense_clouds:
+            raise ValueError(
+                "dense_only trains on the dense_clouds clouds of each step: pass --dense-clouds K"
+            )
+        if self.dense_only and self.freeze_backbone:
+            raise ValueError(
+                "dense_only trains the backbone; it cannot be frozen (freeze_backbone)"
             )
         if self.label_route and (self.affordance_weight <= 0 or self.dense_weight <= 0):
             raise ValueError(

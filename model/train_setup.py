@@ -130,9 +130,14 @@ def set_prior(runtime: ModelRuntime, share: float) -> None:
 
 def param_groups(runtime: ModelRuntime, cfg: TrainConfig) -> list[dict]:
     """Optimiser groups: LoRA/<AFF> rows and the point backbone may take their own
-    learning-rate factors (adllm); every other trained weight takes ``lr``."""
-    params = _trainable(runtime)
+    learning-rate factors (adllm); every other trained weight takes ``lr``.  A
+    ``dense_only`` run optimises the backbone and its dense head alone."""
     m = runtime.model
+    if cfg.dense_only:
+        seg = m.segmenter
+        dense = list(seg.backbone.parameters()) + list(seg.dense.parameters())
+        return [{"params": dense, "lr": cfg.lr, "name": "backbone"}]
+    params = _trainable(runtime)
     if cfg.kind != "adllm":
         return [{"params": params, "lr": cfg.lr, "name": "all"}]
     llm_ids = {id(p) for p in m.bundle.parameters_to_train()}

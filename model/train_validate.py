@@ -21,13 +21,15 @@ def validate(
     and reports how far the model reads the question: ``val_overlap``, the
     mean IoU between the two predicted masks (1.0 = the question is ignored),
     beside ``val_overlap_gt`` for the true regions, and ``val_swapped_miou_i``,
-    the swapped masks scored against the original regions.
+    the swapped masks scored against the original regions.  A model with a
+    dense label head also gets ``val_dense_miou_i`` / ``val_dense_miou_c``: the
+    head's map of the asked affordance alone, thresholded at 0.5.
     """
     from affsim import instructions, vocab
     from affsim.model.sensitivity import mask_overlap, swap_affordance
 
     runtime.model.eval()
-    preds, gts, classes = [], [], []
+    preds, gts, classes, dense_preds = [], [], [], []
     own, swapped, swapped_gt = [], [], []
     rng = np.random.default_rng(0)
     for s in range(0, len(indices), batch_size):
@@ -40,6 +42,12 @@ def validate(
         classes.append(batch.affordance.cpu().numpy())
         if not isinstance(items[0], IrasItem):
             continue
+        if runtime.has_dense_head():
+            # The dense head's own map of the asked affordance: what the
+            # backbone knows before any question is read.
+            dense = runtime.dense_scores(batch.points)
+            col = batch.affordance.to(dense.device)[:, None, None].expand(-1, dense.shape[1], 1)
+            dense_preds.append((dense.gather(2, col)[..., 0] >= 0.5).cpu().numpy())
         pick, texts, other_gt = [], [], []
         for j, (i, it) in enumerate(zip(chunk, items, strict=True)):
             present = [
@@ -66,6 +74,10 @@ def validate(
     cls = np.concatenate(classes)
     if (cls >= 0).all():
         out["val_miou_c"] = metrics.class_level(counts, cls).miou
+    if dense_preds:
+        dense_counts = metrics.confusion_counts(np.concatenate(dense_preds), np.concatenate(gts))
+        out["val_dense_miou_i"] = metrics.instance_level(dense_counts).miou
+        out["val_dense_miou_c"] = metrics.class_level(dense_counts, cls).miou
     if own:
         a, b = np.concatenate(own), np.concatenate(swapped)
         other = np.concatenate([g for g, _ in swapped_gt])

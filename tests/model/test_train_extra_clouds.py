@@ -115,3 +115,47 @@ def test_a_checkpoint_of_another_kind_is_refused(base, tmp_path) -> None:
     cfg = TrainConfig(out=str(tmp_path / "x"), init_from=str(openad), **base)
     with pytest.raises(ValueError, match="not a ROPS or 3D-ADLLM one"):
         build_runtime(cfg, torch.device("cpu"))
+
+
+@pytest.mark.slow
+def test_dense_only_moves_the_backbone_and_dense_head_alone(base, rops, tmp_path) -> None:
+    first = run_train(
+        TrainConfig(out=str(tmp_path / "a"), init_from=str(rops), **base), progress=False
+    ).checkpoint
+    cfg = {**base, "init_from": str(first), "dense_clouds": 3, "dense_only": True}
+    runs = [
+        run_train(TrainConfig(out=str(tmp_path / f"d{i}"), **cfg), progress=False).checkpoint
+        for i in range(2)
+    ]
+    before, a, b = _weights(first), _weights(runs[0]), _weights(runs[1])
+    assert a.keys() == before.keys()
+    assert all(torch.equal(a[k], b[k]) for k in a), "the same seed must give the same weights"
+    trained = ("segmenter.backbone.", "segmenter.dense.")
+    moved = {k for k in a if not torch.equal(a[k], before[k])}
+    assert moved, "a dense-only run must train something"
+    assert all(k.startswith(trained) for k in moved), sorted(
+        moved - {k for k in moved if k.startswith(trained)}
+    )
+    assert any(k.startswith("segmenter.dense.") for k in moved)
+    assert any(k.startswith("segmenter.backbone.") for k in moved)
+    rows = _rows(runs[0])
+    assert rows and all(r["dense_extra"] > 0 and r["loss"] == r["dense_extra"] for r in rows)
+
+
+@pytest.mark.slow
+def test_validation_reports_the_dense_head_alone(base, rops, tmp_path) -> None:
+    cfg = TrainConfig(
+        out=str(tmp_path / "v"), init_from=str(rops), **{**base, "steps": 1, "save_every": 1}
+    )
+    metrics = run_train(cfg, progress=False).metrics
+    assert 0.0 <= metrics["val_dense_miou_i"] <= 1.0
+    assert 0.0 <= metrics["val_dense_miou_c"] <= 1.0
+
+
+def test_dense_only_needs_dense_clouds_and_a_free_backbone() -> None:
+    with pytest.raises(ValueError, match="pass --dense-clouds K"):
+        TrainConfig(data="d", out="o", no_rops=True, dense_only=True)
+    with pytest.raises(ValueError, match="cannot be frozen"):
+        TrainConfig(
+            data="d", out="o", no_rops=True, dense_only=True, dense_clouds=2, freeze_backbone=True
+        )
