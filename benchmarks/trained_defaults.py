@@ -28,7 +28,8 @@ def summarise(run: Path) -> dict:
             (r["step"], r["val_overlap"], r["val_overlap_gt"]) for r in val if "val_overlap" in r
         ],
         "run": run.name,
-        "kind": config["kind"],
+        "kind": config["kind"] + (" (dense-only)" if tc.get("dense_only") else ""),
+        "dense": [(r["step"], r["val_dense_miou_c"]) for r in val if "val_dense_miou_c" in r],
         "step": config["step"],
         # items seen; with several prompts per cloud an upper bound (a cloud
         # may have fewer items than prompts_per_cloud)
@@ -69,6 +70,19 @@ def to_markdown(runs: list[dict]) -> str:
         ]
         for r in sens:
             curve = "; ".join(f"{s}: {100 * o:.1f} / {100 * g:.1f}" for s, o, g in r["overlap"])
+            lines.append(f"| {r['run']} | {curve} |")
+    dense = [r for r in runs if r.get("dense")]
+    if dense:
+        lines += [
+            "",
+            "The dense label head alone (validation): its map of the asked affordance, "
+            "thresholded at 0.5, before any question is read (mIoU^c).",
+            "",
+            "| run | dense-head mIoU^c by step |",
+            "|---|---|",
+        ]
+        for r in dense:
+            curve = "; ".join(f"{s}: {100 * c:.1f}" for s, c in r["dense"])
             lines.append(f"| {r['run']} | {curve} |")
     return "\n".join(lines)
 

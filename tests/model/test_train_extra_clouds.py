@@ -159,3 +159,29 @@ def test_dense_only_needs_dense_clouds_and_a_free_backbone() -> None:
         TrainConfig(
             data="d", out="o", no_rops=True, dense_only=True, dense_clouds=2, freeze_backbone=True
         )
+
+
+@pytest.mark.slow
+def test_the_training_record_names_a_dense_only_run(base, rops, tmp_path) -> None:
+    from affsim.benchmarks.trained_defaults import summarise, to_markdown
+
+    one = {**base, "eval_every": 1, "steps": 2, "save_every": 2}
+    iras = tmp_path / "iras"
+    run_train(TrainConfig(out=str(iras), init_from=str(rops), **one), progress=False)
+    dense = tmp_path / "dense"
+    run_train(
+        TrainConfig(
+            out=str(dense),
+            init_from=str(iras / "checkpoint"),
+            dense_only=True,
+            dense_clouds=2,
+            **one,
+        ),
+        progress=False,
+    )
+    rows = [summarise(iras), summarise(dense)]
+    assert rows[0]["kind"] == "adllm" and rows[1]["kind"] == "adllm (dense-only)"
+    assert [s for s, _ in rows[1]["dense"]] == [1, 2]
+    md = to_markdown(rows)
+    assert "| dense | adllm (dense-only) | 2 " in md
+    assert "dense-head mIoU^c by step" in md and "| dense | 1: " in md
