@@ -185,3 +185,20 @@ def test_the_training_record_names_a_dense_only_run(base, rops, tmp_path) -> Non
     md = to_markdown(rows)
     assert "| dense | adllm (dense-only) | 2 " in md
     assert "dense-head mIoU^c by step" in md and "| dense | 1: " in md
+
+
+@pytest.mark.slow
+def test_val_selection_scores_each_setting_on_val(base, rops, data, tmp_path, capsys) -> None:
+    from affsim.benchmarks import val_selection
+
+    one = {**base, "steps": 1, "save_every": 1}
+    ckpt = run_train(
+        TrainConfig(out=str(tmp_path / "a"), init_from=str(rops), **one), progress=False
+    ).checkpoint
+    row = val_selection.score(ckpt, data, items=4)
+    assert len(row) == len(val_selection.SETTINGS) and all(0.0 <= x <= 100.0 for x in row)
+    val_selection.main([str(ckpt), "--data", str(data), "--items", "4", "--no-results"])
+    out = capsys.readouterr().out
+    assert f"| {ckpt} | " in out and "closed full | closed partial | open full" in out
+    with pytest.raises(SystemExit):
+        val_selection.main([str(ckpt), "--items", "0", "--no-results"])
