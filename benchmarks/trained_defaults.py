@@ -34,6 +34,8 @@ def summarise(run: Path) -> dict:
         # items seen; with several prompts per cloud an upper bound (a cloud
         # may have fewer items than prompts_per_cloud)
         "samples": config["step"] * tc["batch_size"] * tc.get("prompts_per_cloud", 1),
+        # a dense-only run asks no question: it sees dense_clouds clouds a step
+        "clouds": config["step"] * tc.get("dense_clouds", 0) if tc.get("dense_only") else None,
         "llm_layers": tc.get("llm_layers") if config["kind"] == "adllm" else None,
         "backbone": config["model_config"].get("backbone")
         or config["model_config"].get("segmenter", {}).get("backbone"),
@@ -53,8 +55,9 @@ def to_markdown(runs: list[dict]) -> str:
             for s, i, c in r["val"]
         )
         wall = f"{r['wall_s'] / 60:.0f} min" if r.get("wall_s") else ""
+        seen = f"{r['clouds']} clouds" if r.get("clouds") else r["samples"]
         lines.append(
-            f"| {r['run']} | {r['kind']} | {r['step']} ({r['samples']}) | {wall} | {r['backbone']} | "
+            f"| {r['run']} | {r['kind']} | {r['step']} ({seen}) | {wall} | {r['backbone']} | "
             f"{r['llm_layers'] or ''} | {r['final_loss']:.3f} | {curve} |"
         )
     sens = [r for r in runs if r.get("overlap")]

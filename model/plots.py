@@ -11,10 +11,12 @@ import matplotlib.pyplot as plt
 
 from affsim.io import atomic_path
 
-LOSS_KEYS = ("loss", "mask", "text", "affordance", "dense", "labels", "question")
+LOSS_KEYS = ("loss", "mask", "text", "affordance", "dense", "dense_extra", "labels", "question")
 VAL_KEYS = (
     "val_miou_c",
     "val_miou_i",
+    "val_dense_miou_c",
+    "val_dense_miou_i",
     "val_swapped_miou_i",
     "val_overlap",
     "val_overlap_gt",

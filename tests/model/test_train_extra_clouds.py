@@ -183,7 +183,7 @@ def test_the_training_record_names_a_dense_only_run(base, rops, tmp_path) -> Non
     assert rows[0]["kind"] == "adllm" and rows[1]["kind"] == "adllm (dense-only)"
     assert [s for s, _ in rows[1]["dense"]] == [1, 2]
     md = to_markdown(rows)
-    assert "| dense | adllm (dense-only) | 2 " in md
+    assert "| dense | adllm (dense-only) | 2 (4 clouds) |" in md
     assert "dense-head mIoU^c by step" in md and "| dense | 1: " in md
 
 
