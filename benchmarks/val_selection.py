@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from affsim.benchmarks.references import recorded_training_data
 from affsim.benchmarks.results import update_section
 from affsim.dataset.reader import IrasDataset
 from affsim.model.data import evenly_spaced
@@ -19,7 +20,6 @@ from affsim.model.eval_scoring import evaluate_predictor
 from affsim.model.predictor import AffordancePredictor
 
 SETTINGS = (("closed", "full"), ("closed", "partial"), ("open", "full"), ("open", "partial"))
-DATA = "/work/data/procedural-60"
 
 
 def score(checkpoint: str | Path, data: str | Path, items: int) -> list[float]:
@@ -53,15 +53,23 @@ def main(argv=None) -> None:
         prog="python -m affsim.benchmarks.val_selection", description=__doc__.split("\n")[0]
     )
     p.add_argument("checkpoints", nargs="+", help="checkpoint folders (a run's checkpoint/)")
-    p.add_argument("--data", default=DATA, help=f"the training dataset (default {DATA})")
+    p.add_argument(
+        "--data",
+        default=None,
+        help="the training dataset, whose val split is scored (default: the one the "
+        "default 3D-ADLLM's checkpoint records, if it is here)",
+    )
     p.add_argument("--items", type=int, default=192, help="val items per setting (default 192)")
     p.add_argument("--no-results", action="store_true", help="do not touch RESULTS.md")
     a = p.parse_args(argv)
     if a.items < 1:
         p.error(f"--items must be >= 1, got {a.items}")
+    data = a.data or recorded_training_data()
+    if data is None:
+        p.error("the default checkpoint's training dataset is not here: pass --data DIR")
     rows = {}
     for ck in a.checkpoints:
-        rows[str(ck)] = score(ck, a.data, a.items)
+        rows[str(ck)] = score(ck, data, a.items)
         print(str(ck), " ".join(f"{x:.1f}" for x in rows[str(ck)]), flush=True)
     md = to_markdown(rows, a.items)
     if not a.no_results:

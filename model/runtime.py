@@ -118,17 +118,21 @@ class ModelRuntime:
             raise ValueError(f"a {self.kind} model has no dense label head")
         return dense_label_loss(segmenter.dense_logits(points).float(), labels)
 
-    def has_dense_head(self) -> bool:
-        """Whether the model's segmenter carries the dense label head."""
-        segmenter = getattr(self.model, "segmenter", None)
-        return self.kind in ("rops", "adllm") and getattr(segmenter, "dense", None) is not None
-
     @torch.no_grad()
-    def dense_scores(self, xyz: torch.Tensor) -> torch.Tensor:
-        """The dense head's label probabilities (B, N, 18) of normalised clouds (B, N, 3)."""
-        if not self.has_dense_head():
-            raise ValueError(f"this {self.kind} model has no dense label head")
-        return self.model.segmenter.dense_logits(xyz).sigmoid()
+    def scores_and_dense(
+        self, xyz: torch.Tensor, texts: list[str]
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """:meth:`scores` (B, N) and, from the same forward pass, the dense head's
+        label probabilities (B, N, 18) (None for a model without the head)."""
+        if self.kind == "adllm":
+            out = self.model(xyz, texts, text_loss=False)
+            dense = out.dense_logits
+        elif self.kind == "rops":
+            out = self.model.segment(xyz, self._text(texts, xyz))
+            dense = out.dense_logits
+        else:
+            return self.scores(xyz, texts), None
+        return out.mask_logits.sigmoid(), None if dense is None else dense.sigmoid()
 
     @torch.no_grad()
     def scores(self, xyz: torch.Tensor, texts: list[str]) -> torch.Tensor:

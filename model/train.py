@@ -169,7 +169,7 @@ def run_train(
     train, val = training_datasets(cfg)
     runtime = build_runtime(cfg, device)
     weights = None
-    if cfg.stage == "iras" and cfg.unbalanced:
+    if cfg.stage == "iras" and cfg.unbalanced and not cfg.dense_only:  # no mask loss to weigh
         counts = count_region_points(train[i] for i in range(len(train)))
         weights = torch.from_numpy(unbalanced_factors(counts)).to(device)
     loss_w = LossWeights(
@@ -234,7 +234,7 @@ def run_train(
     for step in bar:
         if cfg.dense_only:
             # no question is asked: only the epoch of the item stream is needed
-            epoch, batch = step * cfg.dense_clouds // max(1, len(groups or train)), None
+            epoch, batch = step * cfg.dense_clouds // len(groups), None
         else:
             epoch, batch = training_batch(cfg, train, groups, step, augment)
             batch = batch.to(device)

@@ -36,16 +36,16 @@ def validate(
         chunk = indices[s : s + batch_size]
         items = subsample_items([dataset[i] for i in chunk], points, rng)
         batch = collate(items).to(device)
-        pred = (runtime.scores(batch.points, batch.texts) >= 0.5).cpu().numpy()
+        scores, dense = runtime.scores_and_dense(batch.points, batch.texts)
+        pred = (scores >= 0.5).cpu().numpy()
         preds.append(pred)
         gts.append(batch.mask.bool().cpu().numpy())
         classes.append(batch.affordance.cpu().numpy())
         if not isinstance(items[0], IrasItem):
             continue
-        if runtime.has_dense_head():
+        if dense is not None:
             # The dense head's own map of the asked affordance: what the
             # backbone knows before any question is read.
-            dense = runtime.dense_scores(batch.points)
             col = batch.affordance.to(dense.device)[:, None, None].expand(-1, dense.shape[1], 1)
             dense_preds.append((dense.gather(2, col)[..., 0] >= 0.5).cpu().numpy())
         pick, texts, other_gt = [], [], []
