@@ -4,7 +4,8 @@ Pure numpy/scipy.  Normals come from PCA over each point's k nearest
 neighbours, refined by a local quadric fit; PCA gives an axis, not a
 direction, so the sign is chosen from the cameras that saw the point when
 their positions are known, else away from the cloud's centroid.
-:func:`round_part_radius` sizes a round part from its visible side alone.
+:func:`round_part_radius` sizes a round part from its visible side alone;
+:func:`sheet_edge` tells a thin sheet's free edge (a brim) from one side.
 """
 
 from __future__ import annotations
@@ -269,3 +270,41 @@ def round_part_radius(
         if (q3 - q1) <= roundness * med and dep.max() >= 0.3 * med:
             best = min(best, float(med))
     return best
+
+
+def sheet_edge(
+    rel: np.ndarray, normal: np.ndarray, radius: float, flatness: float, min_points: int = 12
+) -> bool:
+    """Whether a point lies on a flat face at the face's visible edge (a brim, a visor).
+
+    Seen from one side, a thin sheet shows its face and, at its free edge,
+    nothing beyond: the face's points within ``radius`` that lie in its
+    plane (within ``flatness`` along the normal) leave a wide empty sector
+    round the point.  A face seen in its middle is surrounded by points; a
+    curved surface (a bottle's body), or a solid's edge where the next face
+    turns away, leaves the plane within ``radius``.
+
+    Args:
+        rel: (M, 3) surface points relative to the point.
+        normal: (3,) unit outward normal at the point.
+        radius, flatness: lengths, metres.
+        min_points: fewer points in the plane say nothing (a sparse cloud
+            leaves wide sectors empty by chance).
+
+    Returns:
+        True when at least ``min_points`` and three quarters of the points
+        within ``radius`` lie in the plane and, seen from the point, they
+        leave an empty sector of at least 160 degrees.
+    """
+    depth = rel @ normal
+    dist2 = np.einsum("ij,ij->i", rel, rel)
+    near = (dist2 <= radius * radius) & (dist2 > 1e-12)
+    flat = near & (np.abs(depth) <= flatness)
+    if flat.sum() < min_points or flat.sum() < 0.75 * near.sum():
+        return False
+    e1 = _cross3(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = _cross3(normal, e1)
+    angles = np.sort(np.arctan2(rel[flat] @ e2, rel[flat] @ e1))
+    gaps = np.diff(angles, append=angles[0] + 2 * np.pi)
+    return bool(gaps.max() >= np.deg2rad(160.0))

@@ -36,6 +36,7 @@ from affsim.sim.normals import (
     prepare_cloud,
     round_part_radius,
     select_region,
+    sheet_edge,
 )
 from affsim.sim.touch import TouchCandidate, TouchPlannerConfig, plan_touch
 
@@ -51,6 +52,7 @@ __all__ = [
 ]
 
 GRASP_TERMS = ("region", "antipodal", "above", "centroid", "clearance")
+TILTED_SHEET = 2  # pair kinds: 0 observed or round, 1 a sheet pinched square, 2 tilted
 
 
 @dataclass(frozen=True)
@@ -67,6 +69,15 @@ class GraspPlannerConfig:
     virtual_gap: float = 0.006  # a larger jump in depth ends the visible part
     virtual_roundness: float = 0.25  # max interquartile spread / median of the fitted radii
     virtual_inflation: float = 1.2  # the guessed thickness is scaled by this for safety
+    # A flat face seen near its free edge with nothing behind it (a hat's brim,
+    # a cap's visor, seen from above) is taken for a sheet this thick; a 4096
+    # point cloud rarely shows a 3-5 mm edge face, so the thickness is guessed.
+    # The opening margin leaves the far finger room for a thicker one.
+    sheet_pairs: bool = True
+    sheet_thickness: float = 0.004
+    sheet_radius: float = 0.015  # neighbourhood of the edge test (sheet_edge)
+    sheet_flatness: float = 0.002  # points this close to the face's plane are on it
+    sheet_tilt_deg: float = 35.0  # where no square pinch fits, sheet chords tilt this far too
     # Thinner pairs are noise or one surface; a mug's or bowl's 3 mm wall is not.
     min_pair_distance: float = 0.0025
     max_pair_margin: float = 0.005  # pair distance <= max_opening - this (a 7.4 cm bottle fits)
@@ -115,7 +126,8 @@ class GraspPlannerConfig:
             raise ValueError(f"friction_deg must be in (0, 90), got {self.friction_deg!r}")
         check_positive(self, "min_region_points", "n_samples", "line_radius", "min_pair_distance")
         check_positive(self, "max_checks", "n_approaches", "clearance_scale", "normal_k", "k")
-        check_positive(self, "pool", "contact_depth")
+        check_positive(self, "pool", "contact_depth", "sheet_thickness", "sheet_radius")
+        check_positive(self, "sheet_flatness")
         if (
             min(
                 self.max_pair_margin,
@@ -162,6 +174,28 @@ class GraspCandidate:
         return self.contact_indices[1] < 0
 
 
+def _sheet_chords(normal: np.ndarray, tilt: float) -> np.ndarray:
+    """(5, 3) closing directions into a sheet: along -normal and tilted by ``tilt`` four ways
+    (only -normal, (1, 3), for ``tilt`` 0).
+
+    The hand's palm is 20 cm across the closing axis: closing square to a
+    level brim 9 cm above the table drives it into the table, however the
+    hand comes in.  The pads' friction (1.2: a 50 degree cone) holds a pinch
+    well off the normal, so tilted chords are offered too and the hand's
+    fit decides; :func:`plan_grasps` offers them only where no square pinch fits.
+    """
+    ref = np.array([0.0, 0.0, 1.0]) if abs(normal[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    e1 = np.cross(normal, ref)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(normal, e1)
+    if tilt <= 0.0:
+        return -normal[None]
+    tilted = [
+        np.cos(tilt) * -normal + np.sin(tilt) * sign * e for e in (e1, e2) for sign in (1, -1)
+    ]
+    return np.stack([-normal, *tilted])
+
+
 def _antipodal_pairs(p, n, seeds, in_region, cfg, max_distance, chunk=64):
     """Second contacts for each seed: observed ones along -normal, else a virtual one.
 
@@ -171,7 +205,9 @@ def _antipodal_pairs(p, n, seeds, in_region, cfg, max_distance, chunk=64):
     handle with a hole).  A seed with no observed partner gets a virtual one
     when ``cfg.virtual_pairs``: a circle fitted to the visible region surface
     curving away behind it (:func:`affsim.sim.normals.round_part_radius`)
-    puts the far contact at the circle's far side.
+    puts the far contact at the circle's far side; failing that, a flat face
+    near its visible edge (:func:`affsim.sim.normals.sheet_edge`) puts it
+    ``cfg.sheet_thickness`` behind.
 
     Returns:
         seed indices (M,), partner indices (M,) (-1: virtual), partner
@@ -181,7 +217,7 @@ def _antipodal_pairs(p, n, seeds, in_region, cfg, max_distance, chunk=64):
     """
     cos_f = np.cos(np.deg2rad(cfg.friction_deg))
     virtual_max = max_distance + cfg.max_pair_margin - cfg.virtual_margin
-    out_i, out_j, out_q = [], [], []
+    out_i, out_j, out_q, out_t = [], [], [], []
     for start in range(0, len(seeds), chunk):
         si = seeds[start : start + chunk]
         d = p[None] - p[si][:, None]  # (S, N, 3)
@@ -206,6 +242,7 @@ def _antipodal_pairs(p, n, seeds, in_region, cfg, max_distance, chunk=64):
             out_i.append(si[rows])
             out_j.append(partner[rows])
             out_q.append(p[partner[rows]])
+            out_t.append(np.zeros(len(rows), dtype=np.int8))
         if not cfg.virtual_pairs:
             continue
         for r in np.flatnonzero(~found):
@@ -219,16 +256,29 @@ def _antipodal_pairs(p, n, seeds, in_region, cfg, max_distance, chunk=64):
             )
             # Err wide: too narrow an opening drives the far finger into the unseen side.
             thickness = 2.0 * radius * cfg.virtual_inflation
+            chords, sheet = -n[si[r]][None], False
+            if not np.isfinite(thickness) and cfg.sheet_pairs:
+                sheet = sheet_edge(d[r], n[si[r]], cfg.sheet_radius, cfg.sheet_flatness)
+                if sheet:
+                    thickness = max(cfg.sheet_thickness, cfg.min_pair_distance)
+                    chords = _sheet_chords(n[si[r]], np.deg2rad(cfg.sheet_tilt_deg))
             if cfg.min_pair_distance <= thickness <= virtual_max:
-                out_i.append(si[r : r + 1])
-                out_j.append(np.array([-1]))
-                out_q.append((p[si[r]] - thickness * n[si[r]])[None])
+                out_i.append(np.full(len(chords), si[r]))
+                out_j.append(np.full(len(chords), -1))
+                out_q.append(p[si[r]] + thickness * chords)
+                out_t.append(np.where(np.arange(len(chords)) > 0, TILTED_SHEET, int(sheet)))
     pi, qi, pos_q = np.concatenate(out_i), np.concatenate(out_j), np.concatenate(out_q)
+    kind = np.concatenate(out_t).astype(np.int8)
+    # Sheet pairs last: the pairs before them, and the approach phases drawn
+    # for those, stay what they are on a cloud with no sheet.
+    order = np.argsort(kind, kind="stable")
+    pi, qi, pos_q, kind = pi[order], qi[order], pos_q.reshape(-1, 3)[order], kind[order]
     pos_q = pos_q.reshape(-1, 3)
     axis = pos_q - p[pi]
     axis /= np.linalg.norm(axis, axis=1, keepdims=True)
     cos_q = np.where(qi >= 0, np.einsum("mj,mj->m", axis, n[qi]), 1.0)
-    return pi, qi, pos_q, axis, np.minimum(-np.einsum("mj,mj->m", axis, n[pi]), cos_q)
+    cosines = np.minimum(-np.einsum("mj,mj->m", axis, n[pi]), cos_q)
+    return pi, qi, pos_q, axis, cosines, kind
 
 
 def _approaches(axis, centre, cloud_centre, vps, n_even, rng):
@@ -301,10 +351,21 @@ def plan_grasps(
     in_region[region] = True
     seeds = np.sort(rng.choice(region, size=min(config.n_samples, len(region)), replace=False))
     max_distance = spec.max_opening - config.max_pair_margin
-    pi, qi, pos_q, axis, cosines = _antipodal_pairs(p, n, seeds, in_region, config, max_distance)
-    if len(pi) == 0:
-        return []
+    *pairs, kind = _antipodal_pairs(p, n, seeds, in_region, config, max_distance)
+    # Tilted pinches of a sheet are ranked only where nothing else fits.
+    for sel in (kind < TILTED_SHEET, kind == TILTED_SHEET):
+        if sel.any():
+            picked = [a[sel] for a in pairs]
+            cands = _rank_pairs(p, s, n, vps, region, fallback, spec, table_z, rng, config, *picked)
+            if cands:
+                return cands
+    return []
 
+
+def _rank_pairs(
+    p, s, n, vps, region, fallback, spec, table_z, rng, config, pi, qi, pos_q, axis, cosines
+) -> list[GraspCandidate]:
+    """:func:`plan_grasps` from its contact pairs on: poses, checks, ranking."""
     virtual = qi < 0
     angle = np.arccos(np.clip(cosines, -1.0, 1.0))
     antipodal = np.clip(1.0 - angle / np.deg2rad(config.friction_deg), 0.0, 1.0)

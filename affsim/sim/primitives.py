@@ -50,6 +50,7 @@ class GraspConfig:
     lift_step: float = 0.05  # m
     lift_step_time: float = 0.5  # s per step
     max_lift_height: float = 0.30  # m in all
+    clear_steps: int = 1  # steps more once off the table, when steps were needed
     hold_time: float = 1.0  # s
     shake: bool = False  # shake after holding
     shake_time: float = 1.0  # s
@@ -195,12 +196,20 @@ def grasp(
     if ok:
         phase = "lift"
         ok = run.run(steps(cfg.lift_time), _smooth_path(target, top))
+    stepped = clear_steps = 0
     while ok and top[2] - target[2] + cfg.lift_step <= cfg.max_lift_height + 1e-9:
-        if not scene.touches_table() or {c.finger for c in scene.finger_contacts()} != {0, 1}:
+        if {c.finger for c in scene.finger_contacts()} != {0, 1}:
             break
+        if not scene.touches_table():
+            # Off the table.  Something lifted by a far edge (a hat by its
+            # brim) hangs and still swings: once steps were needed, take
+            # cfg.clear_steps more so that it swings clear.
+            if not stepped or clear_steps >= cfg.clear_steps:
+                break
+            clear_steps += 1
         higher = top + np.array([0.0, 0.0, cfg.lift_step])
         ok = run.run(steps(cfg.lift_step_time), _smooth_path(top, higher))
-        top = higher
+        top, stepped = higher, stepped + 1
     if ok:
         phase = "hold"
         ok = run.run(steps(cfg.hold_time))

@@ -153,6 +153,9 @@ class Scene:
         self._build()
 
     def _build(self) -> None:
+        self.upside_down = (
+            self.obj.category in self.cfg.upside_down
+        )  # how place_object sets it down
         m = self.model = compile_model(self.obj, self.cfg)
         self.data = mujoco.MjData(m)
         self.object_body = m.body(OBJECT).id
@@ -266,6 +269,9 @@ class Scene:
     def place_object(self, position: np.ndarray, yaw: float, *, settle: bool = True) -> None:
         """Put the object's frame at ``position`` turned by ``yaw`` about z, at rest.
 
+        An object of a category in ``cfg.upside_down`` (hats) is first turned
+        half a turn about its x axis and set down on its top.
+
         Resets all simulation state first (including the solver's warm start
         and MuJoCo's warning counters), so the same placement always gives the
         same episode, bit for bit.
@@ -275,6 +281,11 @@ class Scene:
         q = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
         pos = np.asarray(position, dtype=float).copy()
         pos[2] = max(pos[2], 0.0) + 1e-4  # never start inside the table
+        if self.upside_down:
+            # Half a turn about the object's x axis, then the yaw; the object's
+            # top (z_max) becomes its lowest point, so lift the frame by it.
+            mujoco.mju_mulQuat(q, q.copy(), np.array([0.0, 1.0, 0.0, 0.0]))
+            pos[2] += self.obj.bounds[1][2]
         obj = self.object_joint
         obj.qpos[:3] = pos
         obj.qpos[3:] = q

@@ -27,6 +27,7 @@ import mujoco
 import numpy as np
 import trimesh
 
+from affsim import vocab
 from affsim.objects.labeled import LabeledObject
 from affsim.sim import gripper as grip
 from affsim.sim.digest import digest
@@ -69,6 +70,21 @@ class SceneConfig:
     dynamics: grip.GripperDynamics = field(default_factory=grip.GripperDynamics)
     table_size: float = 3.0  # m, side of the square table/floor slab
     settle_time: float = 0.3  # s simulated after placing the object
+    # Categories set down upside down (turned half a turn about the object's x
+    # axis): a hat rests on its crown, as hats are stored so the brim keeps its
+    # shape.  A brim lying flat on the table has no underside a parallel-jaw
+    # hand can reach, so crown up no grasp of the brim exists.  () sets every
+    # object down as built.
+    upside_down: tuple[str, ...] = ("Hat",)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.upside_down, str):
+            raise TypeError(
+                f"upside_down takes a tuple of category names, got the string {self.upside_down!r}; "
+                f"write ({self.upside_down!r},)"
+            )
+        for category in self.upside_down:
+            vocab.canonical_category(category)
 
 
 @dataclass(frozen=True, eq=False)

@@ -25,6 +25,17 @@ def test_an_oracle_knife_grasp_lifts_by_the_handle() -> None:
     assert rec["in_region"] == 1.0 and rec["redraws"] == 0 and rec["blowup"] == ""
 
 
+@pytest.mark.parametrize("seed", [0, 4])
+def test_an_oracle_hat_is_lifted_by_its_brim(seed: int) -> None:
+    # Hats rest crown-down; the planner pinches the brim's free edge with a
+    # guessed far contact: square on seed 0's bucket hat, tilted on seed 4's
+    # fedora, whose brim curls down to the table and hangs when lifted.
+    assert make_object("Hat", seed).params["variant"] == ("bucket", "fedora")[seed > 0]
+    rec = run_episode(Episode("grasp", "Hat", "grasp", seed))
+    assert rec["planned"] and rec["lifted_and_held"] and rec["success"]
+    assert rec["in_region"] == 1.0
+
+
 def test_a_closed_dishwasher_asked_contain_is_redrawn() -> None:
     # Seed 6's dishwasher has its door shut: its tub ("contain") is hidden, so
     # the episode takes the next object of that seed, whose tub shows.
