@@ -51,7 +51,7 @@ __all__ = [
     "plan_touch",
 ]
 
-GRASP_TERMS = ("region", "antipodal", "above", "centroid", "clearance")
+GRASP_TERMS = ("region", "antipodal", "above", "centroid", "clearance", "border")
 TILTED_SHEET = 2  # pair kinds: 0 observed or round, 1 a sheet pinched square, 2 tilted
 
 
@@ -101,6 +101,7 @@ class GraspPlannerConfig:
     k: int = 10  # candidates returned at most
     pool: int = 128  # collision-free poses (best first) ranked again on what the pads touch
     contact_depth: float = 0.003  # points this close to the outermost under a finger touch it
+    pad_margin: float = 0.0  # points this far above a pad (toward the palm) count as under it
     nms_distance: float = 0.01  # returned candidates differ by this TCP distance ...
     nms_angle_deg: float = 20.0  # ... or this approach angle
     # Ranking weights; each term is in [0, 1] and quality is their weighted mean.
@@ -111,6 +112,11 @@ class GraspPlannerConfig:
     w_above: float = 0.5  # 1: straight down, 0.5: horizontal, 0: from below
     w_centroid: float = 0.5  # TCP near the region's centroid
     w_clearance: float = 0.5  # free space around the hand, saturating at clearance_scale
+    # Contacts far from the region's border (the nearest point outside it),
+    # saturating at border_scale: a neck held next to the lip, a wall next to
+    # a rim band, is one slip, or one coarse convex piece, from touching it.
+    w_border: float = 0.0
+    border_scale: float = 0.02
 
     @property
     def weights(self) -> dict[str, float]:
@@ -127,7 +133,7 @@ class GraspPlannerConfig:
         check_positive(self, "min_region_points", "n_samples", "line_radius", "min_pair_distance")
         check_positive(self, "max_checks", "n_approaches", "clearance_scale", "normal_k", "k")
         check_positive(self, "pool", "contact_depth", "sheet_thickness", "sheet_radius")
-        check_positive(self, "sheet_flatness")
+        check_positive(self, "sheet_flatness", "border_scale")
         if (
             min(
                 self.max_pair_margin,
@@ -352,20 +358,55 @@ def plan_grasps(
     seeds = np.sort(rng.choice(region, size=min(config.n_samples, len(region)), replace=False))
     max_distance = spec.max_opening - config.max_pair_margin
     *pairs, kind = _antipodal_pairs(p, n, seeds, in_region, config, max_distance)
+    # Where a sheet's free edge shows, a circle fitted on the same region
+    # follows its rolled edge or its join to the next part (a brim into its
+    # crown) more often than a round part: those guesses rank after the rest.
+    demoted = (pairs[1] < 0) & (kind == 0) & (kind > 0).any()
     # Tilted pinches of a sheet are ranked only where nothing else fits.
     for sel in (kind < TILTED_SHEET, kind == TILTED_SHEET):
         if sel.any():
-            picked = [a[sel] for a in pairs]
+            picked = [a[sel] for a in (*pairs, demoted)]
             cands = _rank_pairs(p, s, n, vps, region, fallback, spec, table_z, rng, config, *picked)
             if cands:
                 return cands
     return []
 
 
+def _border_term(p, s, pi, qi, pair, config) -> np.ndarray:
+    """(K,) the pooled poses' contacts' distance to the nearest point outside
+    the region, over ``config.border_scale``, clipped to [0, 1] (the worse
+    contact; a guessed one does not count)."""
+    outside = p[s < config.threshold]
+    if len(outside) == 0 or config.w_border == 0:
+        return np.ones(len(pair))
+    tree = cKDTree(outside)
+    near = tree.query(p[pi[pair]])[0]
+    far = np.where(qi[pair] >= 0, tree.query(p[np.maximum(qi[pair], 0)])[0], np.inf)
+    return np.clip(np.minimum(near, far) / config.border_scale, 0.0, 1.0)
+
+
 def _rank_pairs(
-    p, s, n, vps, region, fallback, spec, table_z, rng, config, pi, qi, pos_q, axis, cosines
+    p,
+    s,
+    n,
+    vps,
+    region,
+    fallback,
+    spec,
+    table_z,
+    rng,
+    config,
+    pi,
+    qi,
+    pos_q,
+    axis,
+    cosines,
+    demoted,
 ) -> list[GraspCandidate]:
-    """:func:`plan_grasps` from its contact pairs on: poses, checks, ranking."""
+    """:func:`plan_grasps` from its contact pairs on: poses, checks, ranking.
+
+    Pairs ``demoted`` (M,) are checked and ranked after all the others.
+    """
     virtual = qi < 0
     angle = np.arccos(np.clip(cosines, -1.0, 1.0))
     antipodal = np.clip(1.0 - angle / np.deg2rad(config.friction_deg), 0.0, 1.0)
@@ -405,9 +446,9 @@ def _rank_pairs(
     }
     weights = config.weights
     total = sum(weights.values())
-    partial = sum(weights[t] * terms[t] for t in GRASP_TERMS[:-1]) / total
+    partial = sum(weights[t] * terms[t] for t in terms) / total  # no clearance, border yet
     # Collision checks dominate the run time: check in rank order until the pool is full.
-    order = np.argsort(-partial, kind="stable")[: config.max_checks]
+    order = np.lexsort((-partial, demoted[pair]))[: config.max_checks]
     pool = np.zeros(0, dtype=np.int64)
     for start in range(0, len(order), 64):
         chunk = order[start : start + 64]
@@ -421,7 +462,9 @@ def _rank_pairs(
     terms = {t: v[pool] for t, v in terms.items()}
     # What the fingers will really touch decides "in the region": the worse side
     # counts, and a side that touches nothing observed keeps its seed contact's score.
-    pads, off = pad_scores(p, s, tcp, rot, width, spec, config.contact_depth, config.threshold)
+    pads, off = pad_scores(
+        p, s, tcp, rot, width, spec, config.contact_depth, config.threshold, config.pad_margin
+    )
     seed_region = terms["region"][:, None]
     terms["region"] = np.nanmin(np.where(np.isnan(pads), seed_region, pads), axis=1)
     # One contact off the region fails a grasp: poses whose fingers are
@@ -429,10 +472,11 @@ def _rank_pairs(
     pure = np.where(np.isnan(pads), seed_region >= config.threshold, ~off).all(axis=1)
     clear = clearance(p, tcp, rot, boxes[pool], width, spec)
     terms["clearance"] = np.minimum(clear, config.clearance_scale) / config.clearance_scale
+    terms["border"] = _border_term(p, s, pi, qi, pair, config)
     quality = sum(weights[t] * terms[t] for t in GRASP_TERMS) / total
     cos_nms = np.cos(np.deg2rad(config.nms_angle_deg))
     chosen: list[int] = []
-    for c in np.lexsort((-quality, ~pure)):
+    for c in np.lexsort((-quality, demoted[pair], ~pure)):
         if all(
             np.linalg.norm(tcp[c] - tcp[o]) > config.nms_distance
             or rot[c, :, 2] @ rot[o, :, 2] < cos_nms

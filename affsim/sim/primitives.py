@@ -5,7 +5,8 @@
 ends up off the table, between the fingers.  Closing ramps the fingers'
 target past closed, so they meet the object at a bounded speed and then
 squeeze at the force limit; an object still resting on the table after the
-lift (headphones hanging from the band) is lifted further, in steps.
+lift (headphones hanging from the band), or swinging back onto it while held
+(a hat by its brim), is lifted further, in steps.
 ``touch`` sweeps the probe's sphere tip along a ray until its first contact
 with the object or the table, and refuses strokes that start where no probe
 could be (below the table top, inside the object, or shut inside one of its
@@ -43,14 +44,14 @@ class GraspConfig:
     close_time: float = 0.5  # s
     lift_height: float = 0.10  # m
     lift_time: float = 1.0  # s
-    # Objects that hang below the fingers (headphones held by the band) can
-    # still rest on the table after lift_height: keep lifting in steps of
-    # lift_step while they do and the fingers hold them, up to max_lift_height,
-    # as a robot would that sees the object still down.
+    # Objects that hang below the fingers (headphones held by the band, a hat
+    # by its brim) can still rest on the table after lift_height, or have
+    # barely risen: keep lifting in steps of lift_step while they do and the
+    # fingers hold them, up to max_lift_height, as a robot would that sees the
+    # object still down.
     lift_step: float = 0.05  # m
     lift_step_time: float = 0.5  # s per step
     max_lift_height: float = 0.30  # m in all
-    clear_steps: int = 1  # steps more once off the table, when steps were needed
     hold_time: float = 1.0  # s
     shake: bool = False  # shake after holding
     shake_time: float = 1.0  # s
@@ -151,6 +152,22 @@ class _Runner:
         return {k: np.asarray(v) for k, v in self.log.items()}
 
 
+def _lift_while_low(scene, run, top, target, rest_z, cfg, steps) -> tuple[bool, np.ndarray]:
+    """Lift in ``cfg.lift_step`` steps while both fingers hold the object and it
+    still rests on the table or its centre of mass has risen less than
+    ``cfg.min_lift`` above ``rest_z`` (it hangs from the fingers), up to
+    ``cfg.max_lift_height``: (no blow-up, the TCP's last target)."""
+    ok = True
+    while ok and top[2] - target[2] + cfg.lift_step <= cfg.max_lift_height + 1e-9:
+        low = scene.touches_table() or scene.object_com()[2] - rest_z < cfg.min_lift
+        if not low or {c.finger for c in scene.finger_contacts()} != {0, 1}:
+            break
+        higher = top + np.array([0.0, 0.0, cfg.lift_step])
+        ok = run.run(steps(cfg.lift_step_time), _smooth_path(top, higher))
+        top = higher
+    return ok, top
+
+
 def grasp(
     scene: Scene,
     pose: GraspPose,
@@ -196,23 +213,21 @@ def grasp(
     if ok:
         phase = "lift"
         ok = run.run(steps(cfg.lift_time), _smooth_path(target, top))
-    stepped = clear_steps = 0
-    while ok and top[2] - target[2] + cfg.lift_step <= cfg.max_lift_height + 1e-9:
-        if {c.finger for c in scene.finger_contacts()} != {0, 1}:
-            break
-        if not scene.touches_table():
-            # Off the table.  Something lifted by a far edge (a hat by its
-            # brim) hangs and still swings: once steps were needed, take
-            # cfg.clear_steps more so that it swings clear.
-            if not stepped or clear_steps >= cfg.clear_steps:
-                break
-            clear_steps += 1
-        higher = top + np.array([0.0, 0.0, cfg.lift_step])
-        ok = run.run(steps(cfg.lift_step_time), _smooth_path(top, higher))
-        top, stepped = higher, stepped + 1
+    if ok:
+        ok, top = _lift_while_low(scene, run, top, target, com0[2], cfg, steps)
     if ok:
         phase = "hold"
         ok = run.run(steps(cfg.hold_time))
+    # Something held by a far edge (a hat by its brim) still swings after the
+    # lift and can come back down onto the table: lift on and hold again, as
+    # long as the fingers hold it and there is height left.
+    while ok and scene.touches_table():
+        before = top
+        ok, top = _lift_while_low(scene, run, top, target, com0[2], cfg, steps)
+        if top is before:
+            break
+        if ok:
+            ok = run.run(steps(cfg.hold_time))
     if ok and cfg.shake:
         phase = "shake"
         axis = pose.rotation[:, 0]
