@@ -69,7 +69,7 @@ def clearance(p, tcp, rot, boxes, width, spec):
     return np.where(between, np.inf, dist).min(axis=1)
 
 
-def pad_scores(p, s, tcp, rot, width, spec, delta, threshold=0.5, margin=0.0):
+def pad_scores(p, s, tcp, rot, width, spec, delta, threshold=0.5):
     """What each finger will touch first: (K, 2) mean score (NaN where it
     touches nothing seen) and (K, 2) whether any of it scores below ``threshold``.
 
@@ -77,16 +77,13 @@ def pad_scores(p, s, tcp, rot, width, spec, delta, threshold=0.5, margin=0.0):
     out on its side, over its whole length (a bottle's lip above its neck, a
     mug's rim above its wall); behind the pad the finger is set back by
     ``spec.pad_thickness``, so a point there must lie that much farther out.
-    Those within ``delta`` of the farthest are its contacts.  ``margin``
-    extends the pad toward the palm: a cloud 2-4 mm apart does not show
-    where a region's border ends within a pad's edge, so points just above
-    the pad count as pad contacts too.
+    Those within ``delta`` of the farthest are its contacts.
     """
     loc = _hand_frame(p, tcp, rot)
     x, y, z = loc[..., 0], loc[..., 1], loc[..., 2]
     inside = (np.abs(x) <= spec.finger_width / 2) & (np.abs(y) < width[:, None] / 2)
     inside &= (z >= spec.palm_face_z) & (z <= spec.fingertip_z)
-    set_back = np.where(z < spec.pad_base_z - margin, spec.pad_thickness, 0.0)
+    set_back = np.where(z < spec.pad_base_z, spec.pad_thickness, 0.0)
     out = np.full((len(tcp), 2), np.nan)
     off = np.zeros((len(tcp), 2), dtype=bool)
     for side, sign in enumerate((1.0, -1.0)):

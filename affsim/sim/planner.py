@@ -101,7 +101,6 @@ class GraspPlannerConfig:
     k: int = 10  # candidates returned at most
     pool: int = 128  # collision-free poses (best first) ranked again on what the pads touch
     contact_depth: float = 0.003  # points this close to the outermost under a finger touch it
-    pad_margin: float = 0.0  # points this far above a pad (toward the palm) count as under it
     nms_distance: float = 0.01  # returned candidates differ by this TCP distance ...
     nms_angle_deg: float = 20.0  # ... or this approach angle
     # Ranking weights; each term is in [0, 1] and quality is their weighted mean.
@@ -115,7 +114,7 @@ class GraspPlannerConfig:
     # Contacts far from the region's border (the nearest point outside it),
     # saturating at border_scale: a neck held next to the lip, a wall next to
     # a rim band, is one slip, or one coarse convex piece, from touching it.
-    w_border: float = 0.0
+    w_border: float = 1.0
     border_scale: float = 0.02
 
     @property
@@ -358,15 +357,11 @@ def plan_grasps(
     seeds = np.sort(rng.choice(region, size=min(config.n_samples, len(region)), replace=False))
     max_distance = spec.max_opening - config.max_pair_margin
     *pairs, kind = _antipodal_pairs(p, n, seeds, in_region, config, max_distance)
-    # Where a sheet's free edge shows, a circle fitted on the same region
-    # follows its rolled edge or its join to the next part (a brim into its
-    # crown) more often than a round part: those guesses rank after the rest.
-    demoted = (pairs[1] < 0) & (kind == 0) & (kind > 0).any()
     # Tilted pinches of a sheet are ranked only where nothing else fits.
     for sel in (kind < TILTED_SHEET, kind == TILTED_SHEET):
         if sel.any():
-            picked = [a[sel] for a in (*pairs, demoted)]
-            cands = _rank_pairs(p, s, n, vps, region, fallback, spec, table_z, rng, config, *picked)
+            picked = tuple(a[sel] for a in pairs)
+            cands = _rank_pairs(p, s, n, vps, region, fallback, spec, table_z, rng, config, picked)
             if cands:
                 return cands
     return []
@@ -386,27 +381,11 @@ def _border_term(p, s, pi, qi, pair, config) -> np.ndarray:
 
 
 def _rank_pairs(
-    p,
-    s,
-    n,
-    vps,
-    region,
-    fallback,
-    spec,
-    table_z,
-    rng,
-    config,
-    pi,
-    qi,
-    pos_q,
-    axis,
-    cosines,
-    demoted,
+    p, s, n, vps, region, fallback, spec, table_z, rng, config, pairs
 ) -> list[GraspCandidate]:
-    """:func:`plan_grasps` from its contact pairs on: poses, checks, ranking.
-
-    Pairs ``demoted`` (M,) are checked and ranked after all the others.
-    """
+    """:func:`plan_grasps` from its contact ``pairs`` on (``_antipodal_pairs``'
+    arrays but the kind): poses, checks, ranking."""
+    pi, qi, pos_q, axis, cosines = pairs
     virtual = qi < 0
     angle = np.arccos(np.clip(cosines, -1.0, 1.0))
     antipodal = np.clip(1.0 - angle / np.deg2rad(config.friction_deg), 0.0, 1.0)
@@ -448,7 +427,7 @@ def _rank_pairs(
     total = sum(weights.values())
     partial = sum(weights[t] * terms[t] for t in terms) / total  # no clearance, border yet
     # Collision checks dominate the run time: check in rank order until the pool is full.
-    order = np.lexsort((-partial, demoted[pair]))[: config.max_checks]
+    order = np.argsort(-partial, kind="stable")[: config.max_checks]
     pool = np.zeros(0, dtype=np.int64)
     for start in range(0, len(order), 64):
         chunk = order[start : start + 64]
@@ -462,9 +441,7 @@ def _rank_pairs(
     terms = {t: v[pool] for t, v in terms.items()}
     # What the fingers will really touch decides "in the region": the worse side
     # counts, and a side that touches nothing observed keeps its seed contact's score.
-    pads, off = pad_scores(
-        p, s, tcp, rot, width, spec, config.contact_depth, config.threshold, config.pad_margin
-    )
+    pads, off = pad_scores(p, s, tcp, rot, width, spec, config.contact_depth, config.threshold)
     seed_region = terms["region"][:, None]
     terms["region"] = np.nanmin(np.where(np.isnan(pads), seed_region, pads), axis=1)
     # One contact off the region fails a grasp: poses whose fingers are
@@ -476,7 +453,7 @@ def _rank_pairs(
     quality = sum(weights[t] * terms[t] for t in GRASP_TERMS) / total
     cos_nms = np.cos(np.deg2rad(config.nms_angle_deg))
     chosen: list[int] = []
-    for c in np.lexsort((-quality, demoted[pair], ~pure)):
+    for c in np.lexsort((-quality, ~pure)):
         if all(
             np.linalg.norm(tcp[c] - tcp[o]) > config.nms_distance
             or rot[c, :, 2] @ rot[o, :, 2] < cos_nms

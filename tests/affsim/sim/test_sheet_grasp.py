@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import trimesh
 
 from affsim.objects import make_object
 from affsim.sim.grasp_pose import GripperSpec
@@ -137,3 +138,24 @@ def test_upside_down_names_categories() -> None:
         SceneConfig(upside_down="Hat")
     with pytest.raises(ValueError, match="Hatt"):
         SceneConfig(upside_down=("Hatt",))
+
+
+def test_grasps_keep_their_contacts_away_from_the_regions_border() -> None:
+    # A 4 mm wall whose top 2 cm band is outside the region (a rim band over a
+    # bowl's wall): the border term scores each contact's distance to the
+    # nearest point outside the region and moves the pinch away from the band.
+    wall = trimesh.creation.box(extents=(0.10, 0.004, 0.08))
+    wall.apply_translation([0.0, 0.0, 0.04])
+    pts, face = trimesh.sample.sample_surface(wall, 6000, seed=0)
+    pts, normals = np.asarray(pts), wall.face_normals[face]
+    scores = (pts[:, 2] < 0.06).astype(float)
+    outside = pts[scores < 0.5]
+    drops = {}
+    for w in (0.0, 1.0):
+        cfg = GraspPlannerConfig(w_border=w)
+        grasps = plan_grasps(pts, scores, rng=np.random.default_rng(0), normals=normals, config=cfg)
+        drops[w] = np.mean([0.06 - g.contact_points[:, 2].max() for g in grasps[:3]])
+        for g in grasps if w else ():  # (not computed when weighed 0)
+            gap = np.linalg.norm(g.contact_points[:, None] - outside[None], axis=2).min()
+            assert g.terms["border"] == pytest.approx(min(gap / cfg.border_scale, 1.0), abs=1e-6)
+    assert drops[1.0] > drops[0.0], drops
