@@ -15,6 +15,8 @@ neck it aims at, a mug's rim above its wall), not just of the two seeds:
 success needs every finger contact inside the region.  Collisions are
 checked against observed points only; unseen geometry can still be hit.
 
+The contact pairs (observed, and the guessed partners of round parts and of
+sheets seen at their free edge) come from :mod:`affsim.sim.contact_pairs`.
 The touch planner lives in :mod:`affsim.sim.touch` and is re-exported here;
 the hand's box geometry and its collision, clearance and finger-contact
 tests live in :mod:`affsim.sim.hand_geometry`.
@@ -28,15 +30,14 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from affsim.checks import check_cloud
+from affsim.sim.contact_pairs import TILTED_SHEET, antipodal_pairs
 from affsim.sim.grasp_pose import GraspPose, GripperSpec
 from affsim.sim.hand_geometry import box_corners, clearance, collide, hand_boxes, pad_scores
 from affsim.sim.normals import (
     check_planner_scores,
     check_positive,
     prepare_cloud,
-    round_part_radius,
     select_region,
-    sheet_edge,
 )
 from affsim.sim.touch import TouchCandidate, TouchPlannerConfig, plan_touch
 
@@ -52,7 +53,6 @@ __all__ = [
 ]
 
 GRASP_TERMS = ("region", "antipodal", "above", "centroid", "clearance", "border")
-TILTED_SHEET = 2  # pair kinds: 0 observed or round, 1 a sheet pinched square, 2 tilted
 
 
 @dataclass(frozen=True)
@@ -75,7 +75,8 @@ class GraspPlannerConfig:
     # The opening margin leaves the far finger room for a thicker one.
     sheet_pairs: bool = True
     sheet_thickness: float = 0.004
-    sheet_radius: float = 0.015  # neighbourhood of the edge test (sheet_edge)
+    sheet_radius: float = 0.015  # neighbourhood of the edge test (sheet_edge) ...
+    sheet_spacings: float = 5.0  # ... at least this many times the region's point spacing
     sheet_flatness: float = 0.002  # points this close to the face's plane are on it
     sheet_tilt_deg: float = 35.0  # where no square pinch fits, sheet chords tilt this far too
     # Thinner pairs are noise or one surface; a mug's or bowl's 3 mm wall is not.
@@ -133,6 +134,10 @@ class GraspPlannerConfig:
         check_positive(self, "max_checks", "n_approaches", "clearance_scale", "normal_k", "k")
         check_positive(self, "pool", "contact_depth", "sheet_thickness", "sheet_radius")
         check_positive(self, "sheet_flatness", "border_scale")
+        if self.sheet_spacings < 0:
+            raise ValueError(
+                f"sheet_spacings must be >= 0 (0: a fixed radius), got {self.sheet_spacings!r}"
+            )
         if (
             min(
                 self.max_pair_margin,
@@ -177,113 +182,6 @@ class GraspCandidate:
     def virtual(self) -> bool:
         """True when the second contact was guessed, not observed."""
         return self.contact_indices[1] < 0
-
-
-def _sheet_chords(normal: np.ndarray, tilt: float) -> np.ndarray:
-    """(5, 3) closing directions into a sheet: along -normal and tilted by ``tilt`` four ways
-    (only -normal, (1, 3), for ``tilt`` 0).
-
-    The hand's palm is 20 cm across the closing axis: closing square to a
-    level brim 9 cm above the table drives it into the table, however the
-    hand comes in.  The pads' friction (1.2: a 50 degree cone) holds a pinch
-    well off the normal, so tilted chords are offered too and the hand's
-    fit decides; :func:`plan_grasps` offers them only where no square pinch fits.
-    """
-    ref = np.array([0.0, 0.0, 1.0]) if abs(normal[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    e1 = np.cross(normal, ref)
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(normal, e1)
-    if tilt <= 0.0:
-        return -normal[None]
-    tilted = [
-        np.cos(tilt) * -normal + np.sin(tilt) * sign * e for e in (e1, e2) for sign in (1, -1)
-    ]
-    return np.stack([-normal, *tilted])
-
-
-def _antipodal_pairs(p, n, seeds, in_region, cfg, max_distance, chunk=64):
-    """Second contacts for each seed: observed ones along -normal, else a virtual one.
-
-    An observed partner lies within ``line_radius`` of the line along the
-    seed's -normal; region partners come first, and of those both the first
-    surface behind the seed (a wall) and the last (the whole part: a ring, a
-    handle with a hole).  A seed with no observed partner gets a virtual one
-    when ``cfg.virtual_pairs``: a circle fitted to the visible region surface
-    curving away behind it (:func:`affsim.sim.normals.round_part_radius`)
-    puts the far contact at the circle's far side; failing that, a flat face
-    near its visible edge (:func:`affsim.sim.normals.sheet_edge`) puts it
-    ``cfg.sheet_thickness`` behind.
-
-    Returns:
-        seed indices (M,), partner indices (M,) (-1: virtual), partner
-        positions (M, 3), unit closing axes (M, 3) from the seed toward the
-        partner, and (M,) cosine of the larger friction angle (1 for a
-        virtual partner, whose normal is unknown).
-    """
-    cos_f = np.cos(np.deg2rad(cfg.friction_deg))
-    virtual_max = max_distance + cfg.max_pair_margin - cfg.virtual_margin
-    out_i, out_j, out_q, out_t = [], [], [], []
-    for start in range(0, len(seeds), chunk):
-        si = seeds[start : start + chunk]
-        d = p[None] - p[si][:, None]  # (S, N, 3)
-        depth = -np.einsum("snj,sj->sn", d, n[si])
-        dist = np.sqrt((d**2).sum(axis=2))
-        lateral2 = np.maximum(dist**2 - depth**2, 0.0)
-        # The pads close along the chord: both normals must lie in its friction
-        # cones.  (Closing along the normals' bisector instead loses more pairs
-        # to noisy estimated normals than it gains on thin walls.)
-        chord = d / np.maximum(dist, 1e-12)[..., None]
-        ok = (depth >= cfg.min_pair_distance) & (depth <= max_distance)
-        ok &= (lateral2 <= cfg.line_radius**2) & (depth >= cos_f * dist)
-        ok &= np.einsum("snj,nj->sn", chord, n) >= cos_f
-        bonus = np.where(in_region, 0.0, 10.0)[None]
-        near = np.argmin(np.where(ok, depth + bonus, np.inf), axis=1)
-        far = np.argmin(np.where(ok, bonus - depth, np.inf), axis=1)
-        rows_all = np.arange(len(si))
-        found = ok[rows_all, near]
-        distinct = found & (depth[rows_all, far] > depth[rows_all, near] + cfg.min_pair_distance)
-        for sel, partner in ((found, near), (distinct, far)):
-            rows = np.flatnonzero(sel)
-            out_i.append(si[rows])
-            out_j.append(partner[rows])
-            out_q.append(p[partner[rows]])
-            out_t.append(np.zeros(len(rows), dtype=np.int8))
-        if not cfg.virtual_pairs:
-            continue
-        for r in np.flatnonzero(~found):
-            radius = round_part_radius(
-                d[r][in_region],
-                n[si[r]],
-                cfg.line_radius,
-                cfg.virtual_gap,
-                virtual_max / 2,
-                cfg.virtual_roundness,
-            )
-            # Err wide: too narrow an opening drives the far finger into the unseen side.
-            thickness = 2.0 * radius * cfg.virtual_inflation
-            chords, sheet = -n[si[r]][None], False
-            if not np.isfinite(thickness) and cfg.sheet_pairs:
-                sheet = sheet_edge(d[r], n[si[r]], cfg.sheet_radius, cfg.sheet_flatness)
-                if sheet:
-                    thickness = max(cfg.sheet_thickness, cfg.min_pair_distance)
-                    chords = _sheet_chords(n[si[r]], np.deg2rad(cfg.sheet_tilt_deg))
-            if cfg.min_pair_distance <= thickness <= virtual_max:
-                out_i.append(np.full(len(chords), si[r]))
-                out_j.append(np.full(len(chords), -1))
-                out_q.append(p[si[r]] + thickness * chords)
-                out_t.append(np.where(np.arange(len(chords)) > 0, TILTED_SHEET, int(sheet)))
-    pi, qi, pos_q = np.concatenate(out_i), np.concatenate(out_j), np.concatenate(out_q)
-    kind = np.concatenate(out_t).astype(np.int8)
-    # Sheet pairs last: the pairs before them, and the approach phases drawn
-    # for those, stay what they are on a cloud with no sheet.
-    order = np.argsort(kind, kind="stable")
-    pi, qi, pos_q, kind = pi[order], qi[order], pos_q.reshape(-1, 3)[order], kind[order]
-    pos_q = pos_q.reshape(-1, 3)
-    axis = pos_q - p[pi]
-    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
-    cos_q = np.where(qi >= 0, np.einsum("mj,mj->m", axis, n[qi]), 1.0)
-    cosines = np.minimum(-np.einsum("mj,mj->m", axis, n[pi]), cos_q)
-    return pi, qi, pos_q, axis, cosines, kind
 
 
 def _approaches(axis, centre, cloud_centre, vps, n_even, rng):
@@ -356,7 +254,7 @@ def plan_grasps(
     in_region[region] = True
     seeds = np.sort(rng.choice(region, size=min(config.n_samples, len(region)), replace=False))
     max_distance = spec.max_opening - config.max_pair_margin
-    *pairs, kind = _antipodal_pairs(p, n, seeds, in_region, config, max_distance)
+    *pairs, kind = antipodal_pairs(p, n, seeds, in_region, config, max_distance)
     # Tilted pinches of a sheet are ranked only where nothing else fits.
     for sel in (kind < TILTED_SHEET, kind == TILTED_SHEET):
         if sel.any():
@@ -383,8 +281,9 @@ def _border_term(p, s, pi, qi, pair, config) -> np.ndarray:
 def _rank_pairs(
     p, s, n, vps, region, fallback, spec, table_z, rng, config, pairs
 ) -> list[GraspCandidate]:
-    """:func:`plan_grasps` from its contact ``pairs`` on (``_antipodal_pairs``'
-    arrays but the kind): poses, checks, ranking."""
+    """:func:`plan_grasps` from its contact ``pairs`` on
+    (:func:`~affsim.sim.contact_pairs.antipodal_pairs`' arrays but the kind):
+    poses, checks, ranking."""
     pi, qi, pos_q, axis, cosines = pairs
     virtual = qi < 0
     angle = np.arccos(np.clip(cosines, -1.0, 1.0))

@@ -40,23 +40,23 @@ def test_sheet_edge_tells_a_free_edge_from_the_middle_of_a_face() -> None:
     assert not sheet_edge(face[::40] - rim, UP, 0.015, 0.002)
 
 
-def _brim_on_a_crown(height: float = 0.14):
+def _brim_on_a_crown(height: float = 0.14, n_top: int = 2500):
     """A 4 mm annular brim (r 6-11 cm) on a cylinder crown, seen from above only.
 
     Returns the observed cloud (brim top face and the crown's outer wall), its
     normals and brim scores, and the true brim (both faces) for hit checks.
     """
     rng = np.random.default_rng(0)
-    r = np.sqrt(rng.uniform(0.06**2, 0.11**2, 2500))
-    a = rng.uniform(0, 2 * np.pi, 2500)
-    top = np.c_[r * np.cos(a), r * np.sin(a), np.full(2500, height)]
+    r = np.sqrt(rng.uniform(0.06**2, 0.11**2, n_top))
+    a = rng.uniform(0, 2 * np.pi, n_top)
+    top = np.c_[r * np.cos(a), r * np.sin(a), np.full(n_top, height)]
     under = top - [0.0, 0.0, 0.004]
     za = rng.uniform(0.0, height - 0.004, 1500)
     wa = rng.uniform(0, 2 * np.pi, 1500)
     wall = np.c_[0.06 * np.cos(wa), 0.06 * np.sin(wa), za]
     pts = np.concatenate([top, wall])
-    normals = np.concatenate([np.tile(UP, (2500, 1)), np.c_[np.cos(wa), np.sin(wa), 0 * wa]])
-    scores = np.r_[np.ones(2500), np.zeros(1500)]
+    normals = np.concatenate([np.tile(UP, (n_top, 1)), np.c_[np.cos(wa), np.sin(wa), 0 * wa]])
+    scores = np.r_[np.ones(n_top), np.zeros(1500)]
     return pts, normals, scores, np.concatenate([top, under])
 
 
@@ -89,6 +89,29 @@ def test_a_brim_seen_from_above_is_pinched_at_its_edge() -> None:
     assert (
         plan_grasps(
             pts, scores, rng=np.random.default_rng(0), normals=normals, viewpoints=view, config=off
+        )
+        == []
+    )
+
+
+def test_a_sparse_brim_widens_the_edge_test() -> None:
+    # 100 points on the brim, about 9 mm apart (a bag's strap in a 4096-point
+    # view gets 6 mm): a 1.5 cm disc holds too few to find the edge; five spacings do.
+    pts, normals, scores, _ = _brim_on_a_crown(n_top=100)
+    view = np.array([0.5, 0.0, 0.6])
+    grasps = plan_grasps(
+        pts, scores, rng=np.random.default_rng(0), normals=normals, viewpoints=view
+    )
+    assert grasps and grasps[0].virtual
+    fixed = GraspPlannerConfig(sheet_spacings=0.0)
+    assert (
+        plan_grasps(
+            pts,
+            scores,
+            rng=np.random.default_rng(0),
+            normals=normals,
+            viewpoints=view,
+            config=fixed,
         )
         == []
     )
