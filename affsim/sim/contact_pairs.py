@@ -22,21 +22,23 @@ TILTED_SHEET = 2  # pair kinds: 0 observed or round, 1 a sheet pinched square, 2
 
 
 def sheet_chords(normal: np.ndarray, tilt: float) -> np.ndarray:
-    """(5, 3) closing directions into a sheet: along -normal and tilted by ``tilt`` four ways
-    (only -normal, (1, 3), for ``tilt`` 0).
+    """(5, 3) closing directions into a sheet: along -normal, then tilted by
+    ``tilt`` rad four ways (about the horizontal tangent and square to it);
+    (1, 3), -normal alone, for ``tilt`` 0.
 
     The hand's palm is 20 cm across the closing axis: closing square to a
     level brim 9 cm above the table drives it into the table, however the
     hand comes in.  The pads' friction (1.2: a 50 degree cone) holds a pinch
-    well off the normal, so tilted chords are offered too and the hand's
-    fit decides; :func:`affsim.sim.planner.plan_grasps` offers them only where no square pinch fits.
+    well off the normal, so tilted chords are offered too and the hand's fit
+    decides; :func:`affsim.sim.planner.plan_grasps` ranks them only where no
+    square pinch fits.
     """
+    if tilt <= 0.0:
+        return -normal[None]
     ref = np.array([0.0, 0.0, 1.0]) if abs(normal[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
     e1 = np.cross(normal, ref)
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(normal, e1)
-    if tilt <= 0.0:
-        return -normal[None]
     tilted = [
         np.cos(tilt) * -normal + np.sin(tilt) * sign * e for e in (e1, e2) for sign in (1, -1)
     ]
@@ -88,7 +90,7 @@ def antipodal_pairs(p, n, seeds, in_region, cfg, max_distance, chunk=64):
     cos_f = np.cos(np.deg2rad(cfg.friction_deg))
     virtual_max = max_distance + cfg.max_pair_margin - cfg.virtual_margin
     out_i, out_j, out_q, out_t = [], [], [], []
-    edge_radius = sheet_radius(p[in_region], cfg)
+    edge_radius = None  # sheet_radius(...), computed the first time a seed needs it
     for start in range(0, len(seeds), chunk):
         si = seeds[start : start + chunk]
         d = p[None] - p[si][:, None]  # (S, N, 3)
@@ -129,6 +131,8 @@ def antipodal_pairs(p, n, seeds, in_region, cfg, max_distance, chunk=64):
             thickness = 2.0 * radius * cfg.virtual_inflation
             chords, sheet = -n[si[r]][None], False
             if not np.isfinite(thickness) and cfg.sheet_pairs:
+                if edge_radius is None:
+                    edge_radius = sheet_radius(p[in_region], cfg)
                 sheet = sheet_edge(d[r], n[si[r]], edge_radius, cfg.sheet_flatness)
                 if sheet:
                     thickness = max(cfg.sheet_thickness, cfg.min_pair_distance)
@@ -144,7 +148,6 @@ def antipodal_pairs(p, n, seeds, in_region, cfg, max_distance, chunk=64):
     # for those, stay what they are on a cloud with no sheet.
     order = np.argsort(kind, kind="stable")
     pi, qi, pos_q, kind = pi[order], qi[order], pos_q.reshape(-1, 3)[order], kind[order]
-    pos_q = pos_q.reshape(-1, 3)
     axis = pos_q - p[pi]
     axis /= np.linalg.norm(axis, axis=1, keepdims=True)
     cos_q = np.where(qi >= 0, np.einsum("mj,mj->m", axis, n[qi]), 1.0)

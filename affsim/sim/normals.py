@@ -209,6 +209,13 @@ def _cross3(a, b) -> np.ndarray:
     )
 
 
+def _tangent_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors spanning the plane square to the unit ``normal``."""
+    e1 = _cross3(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    return e1, _cross3(normal, e1)
+
+
 def round_part_radius(
     rel: np.ndarray,
     normal: np.ndarray,
@@ -247,9 +254,7 @@ def round_part_radius(
     near = (depth > 0) & (depth <= max_depth)
     near &= lateral2 <= (max_depth**2 + slab**2) * (1 + 1e-9) + 1e-12
     rel, depth = rel[near], depth[near]
-    e1 = _cross3(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
-    e1 /= np.linalg.norm(e1)
-    e2 = _cross3(normal, e1)
+    e1, e2 = _tangent_basis(normal)
     best = np.inf
     for ang in np.deg2rad([0.0, 45.0, 90.0, 135.0]):
         u = np.cos(ang) * e1 + np.sin(ang) * e2
@@ -302,9 +307,7 @@ def sheet_edge(
     flat = near & (np.abs(depth) <= flatness)
     if flat.sum() < min_points or flat.sum() < 0.75 * near.sum():
         return False
-    e1 = _cross3(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
-    e1 /= np.linalg.norm(e1)
-    e2 = _cross3(normal, e1)
+    e1, e2 = _tangent_basis(normal)
     angles = np.sort(np.arctan2(rel[flat] @ e2, rel[flat] @ e1))
     gaps = np.diff(angles, append=angles[0] + 2 * np.pi)
     return bool(gaps.max() >= np.deg2rad(160.0))

@@ -153,9 +153,6 @@ class Scene:
         self._build()
 
     def _build(self) -> None:
-        self.upside_down = (
-            self.obj.category in self.cfg.upside_down
-        )  # how place_object sets it down
         m = self.model = compile_model(self.obj, self.cfg)
         self.data = mujoco.MjData(m)
         self.object_body = m.body(OBJECT).id
@@ -265,6 +262,11 @@ class Scene:
         self.reset_hand(np.array(grip.PARK_HAND), _IDENTITY, self.cfg.gripper.max_opening)
         self.set_probe_pose(grip.PARK_PROBE)
         mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def upside_down(self) -> bool:
+        """Whether :meth:`place_object` sets the object down on its top (``cfg.upside_down``)."""
+        return self.obj.category in self.cfg.upside_down
 
     def place_object(self, position: np.ndarray, yaw: float, *, settle: bool = True) -> None:
         """Put the object's frame at ``position`` turned by ``yaw`` about z, at rest.
