@@ -171,7 +171,7 @@ class PointCloudSensor:
         """Render, fuse, label and resample one observation of the object."""
         cfg = self.cfg
         positions, centre = self.viewpoints(scene, rng)
-        pts, parts, normals = [], [], []
+        pts, parts, seen_from = [], [], []
         for k, pos in enumerate(positions):
             depth, geom = self.render_view(scene, k, pos, centre)
             part = np.where(geom >= 0, scene.geom_part[np.maximum(geom, 0)], -1)
@@ -188,19 +188,21 @@ class PointCloudSensor:
             p = self._backproject(scene, k, depth, pix)
             pts.append(p)
             parts.append(part[pix])
-            # Normals from the view: facing the camera is all a depth image tells.
-            normals.append(_normals_toward(p, pos))
+            seen_from.append(np.full(len(p), k))
         if not pts:
             raise RuntimeError("no camera saw the object: check the camera distance and elevation")
-        points, part_ids, nrm = np.concatenate(pts), np.concatenate(parts), np.concatenate(normals)
+        points, part_ids = np.concatenate(pts), np.concatenate(parts)
         idx = resample(points, cfg.n_points, cfg.sampler, rng)
+        # Normals from the view: facing the camera is all a depth image tells
+        # (computed for the kept points only; each row on its own, so the same values).
+        nrm = _normals_toward(points[idx], positions[np.concatenate(seen_from)[idx]])
         labels = scene.obj.part_label_matrix[part_ids[idx]]
         return PointCloud(
             points=points[idx].astype(np.float32),
             labels=labels,
             part_ids=part_ids[idx].astype(np.int32),
             camera_positions=positions,
-            normals=nrm[idx].astype(np.float32),
+            normals=nrm.astype(np.float32),
         )
 
 
@@ -228,19 +230,58 @@ def resample(points: np.ndarray, n: int, sampler: str, rng: np.random.Generator)
 
 
 def _voxel_thin(points: np.ndarray, target: int, rng: np.random.Generator) -> np.ndarray:
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    extent = float(np.prod(np.maximum(hi - lo, 1e-4)))
-    size = (extent / target) ** (1 / 3)
+    """Sorted indices of one point per occupied voxel: the first in a shuffled order.
+
+    The grid starts sized to give ``target`` voxels over the bounding box and is
+    refined (x0.7, up to five times) until at least ``target`` are occupied.
+    The same points, and the same rng draws, as the loop it replaced (tested);
+    only the bookkeeping is cheaper: per-column bounds (numpy's axis-0 min of
+    an (N, 3) array is ~10x slower than three column mins), the grid's extent
+    from the bounds instead of a max over every cell, occupied voxels counted
+    on a flag array, and each voxel's first shuffled point found by
+    ``minimum.at`` on ranks instead of a stable sort (both while the grid is
+    not much larger than the cloud).
+    """
+    lo = np.array([points[:, i].min() for i in range(3)])
+    extent = np.array([points[:, i].max() for i in range(3)]) - lo
+    size = (float(np.prod(np.maximum(extent, 1e-4))) / target) ** (1 / 3)
+    rel = points - lo  # >= 0, so truncation is floor
+    m = len(points)
     for attempt in range(6):
-        cells = np.floor((points - lo) / size).astype(np.int64)
-        dims = cells.max(axis=0) + 1
+        cells = (rel / size).astype(np.int64)
+        # floor((hi - lo) / size) is the largest cell index: division is monotone
+        dims = (extent / size).astype(np.int64) + 1
         keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]  # one int per voxel
-        order = rng.permutation(len(points))  # drawn every round: the same rng stream as ever
-        # Counting voxels needs no stable sort; only the grid that is kept needs
-        # each voxel's first point in the shuffled order.
+        span = int(np.prod(dims))
+        order = rng.permutation(m)  # drawn every round: the same rng stream as ever
         last = attempt == 5 or size < 1e-4
-        if last or len(np.unique(keys)) >= target:
-            _, first = np.unique(keys[order], return_index=True)
-            return np.sort(order[first])
+        if last or _count_voxels(keys, span) >= target:
+            return _first_per_voxel(keys, order, span)
         size *= 0.7  # a surface fills few voxels of its bounding box: refine
     raise AssertionError("unreachable: the sixth round returns")
+
+
+# Flag arrays over the grid beat hashing the keys while the grid is not much
+# larger than the cloud; past that (a fine grid over a few points) sort.
+_DENSE_GRID = 64
+
+
+def _count_voxels(keys: np.ndarray, span: int) -> int:
+    """How many distinct voxel keys (each in [0, span)) there are."""
+    if span > _DENSE_GRID * len(keys):
+        return len(np.unique(keys))
+    occupied = np.zeros(span, dtype=bool)
+    occupied[keys] = True
+    return int(np.count_nonzero(occupied))
+
+
+def _first_per_voxel(keys: np.ndarray, order: np.ndarray, span: int) -> np.ndarray:
+    """Sorted indices of each voxel's first point in ``order`` (a permutation)."""
+    if span > _DENSE_GRID * len(keys):
+        _, first = np.unique(keys[order], return_index=True)
+        return np.sort(order[first])
+    rank = np.empty(len(order), dtype=np.int32)
+    rank[order] = np.arange(len(order), dtype=np.int32)
+    first = np.full(span, len(order), dtype=np.int32)
+    np.minimum.at(first, keys, rank)
+    return np.flatnonzero(rank == first[keys])

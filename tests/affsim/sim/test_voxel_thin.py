@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from affsim.sim import sensors
 from affsim.sim.sensors import _voxel_thin, resample
 
 
@@ -33,8 +34,12 @@ def _clouds(seed: int):
     yield np.repeat(rng.uniform(0, 0.1, (50, 3)), 40, axis=0)  # few distinct points: all rounds
 
 
+@pytest.mark.parametrize("dense_grid", [0, 64, 10**9])  # always sort, the default, always flags
 @pytest.mark.parametrize("seed", range(4))
-def test_same_points_and_rng_state_as_the_earlier_loop(seed: int) -> None:
+def test_same_points_and_rng_state_as_the_earlier_loop(
+    seed: int, dense_grid: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(sensors, "_DENSE_GRID", dense_grid)
     for k, points in enumerate(_clouds(seed)):
         for target in (512, 4096):
             a, b = np.random.default_rng(seed * 10 + k), np.random.default_rng(seed * 10 + k)
