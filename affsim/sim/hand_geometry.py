@@ -12,7 +12,7 @@ import numpy as np
 
 from affsim.sim.grasp_pose import GripperSpec
 
-__all__ = ["box_corners", "clearance", "collide", "hand_boxes", "pad_scores"]
+__all__ = ["box_corners", "clearance", "collide", "hand_boxes", "hand_frame", "pad_scores"]
 
 
 def hand_boxes(spec: GripperSpec, width: np.ndarray, sweep: float, m: float) -> np.ndarray:
@@ -34,7 +34,7 @@ def hand_boxes(spec: GripperSpec, width: np.ndarray, sweep: float, m: float) -> 
     return np.stack([lo, hi], axis=2)
 
 
-def _hand_frame(p, tcp, rot):
+def hand_frame(p, tcp, rot):
     """(K, N, 3) float32 cloud points in each hand frame."""
     rot32 = rot.astype(np.float32)
     shift = np.matmul(tcp.astype(np.float32)[:, None], rot32)  # (K, 1, 3)
@@ -46,7 +46,7 @@ def collide(p, tcp, rot, boxes, chunk=64):
     hit = np.zeros(len(tcp), dtype=bool)
     b32 = boxes.astype(np.float32)[..., None]  # (K, 3, 2, 3, 1)
     for s in range(0, len(tcp), chunk):
-        loc = _hand_frame(p, tcp[s : s + chunk], rot[s : s + chunk])
+        loc = hand_frame(p, tcp[s : s + chunk], rot[s : s + chunk])
         ax, ay, z = np.abs(loc[..., 0]), np.abs(loc[..., 1]), loc[..., 2]
         f, pm = b32[s : s + chunk, 0], b32[s : s + chunk, 2]  # the fingers mirror in y
         finger = (ax <= f[:, 1, 0]) & (ay >= f[:, 0, 1]) & (ay <= f[:, 1, 1])
@@ -56,20 +56,40 @@ def collide(p, tcp, rot, boxes, chunk=64):
     return hit
 
 
-def clearance(p, tcp, rot, boxes, width, spec):
-    """(K,) distance from the hand's boxes to the nearest point not between the pads."""
-    loc = _hand_frame(p, tcp, rot)[:, :, None]  # (K, N, 1, 3)
-    gap = np.maximum(np.maximum(boxes[:, None, :, 0] - loc, loc - boxes[:, None, :, 1]), 0.0)
-    dist = np.sqrt((gap**2).sum(axis=3)).min(axis=2)  # (K, N)
+def clearance(p, tcp, rot, boxes, width, spec, cap=np.inf, loc=None):
+    """(K,) distance from the hand's boxes to the nearest point not between the
+    pads, or ``cap`` where that is farther (``min(distance, cap)``).
+
+    A finite ``cap`` (the planner's clearance saturates at
+    ``clearance_scale``) lets only points within ``cap`` of the boxes' joint
+    bounding box reach the per-box distances: the same floats for those, and
+    the rest are farther than ``cap`` (tested against the uncapped result).
+    ``loc``: the cloud in each hand frame, (K, N, 3) float32, if the caller has it.
+    """
+    loc = hand_frame(p, tcp, rot) if loc is None else loc
     # Points between the pads are the grasped object, not an obstacle.
-    between = (np.abs(loc[..., 0, 0]) <= spec.finger_width / 2) & (
-        np.abs(loc[..., 0, 1]) < width[:, None] / 2
+    between = (np.abs(loc[..., 0]) <= spec.finger_width / 2) & (
+        np.abs(loc[..., 1]) < width[:, None] / 2
     )
-    between &= (loc[..., 0, 2] >= spec.palm_face_z) & (loc[..., 0, 2] <= spec.fingertip_z)
-    return np.where(between, np.inf, dist).min(axis=1)
+    between &= (loc[..., 2] >= spec.palm_face_z) & (loc[..., 2] <= spec.fingertip_z)
+    if np.isfinite(cap):
+        # Outside the boxes' joint box grown by cap (and a rounding margin), a
+        # point is farther than cap from every box along that axis alone.
+        grow = cap * (1 + 1e-6) + 1e-9
+        lo = boxes[:, :, 0].min(axis=1)[:, None] - grow  # (K, 1, 3)
+        hi = boxes[:, :, 1].max(axis=1)[:, None] + grow
+        k, i = np.nonzero(((loc >= lo) & (loc <= hi)).all(axis=2) & ~between)
+    else:
+        k, i = np.nonzero(~between)
+    near = loc[k, i][:, None]  # (M, 1, 3)
+    gap = np.maximum(np.maximum(boxes[k, :, 0] - near, near - boxes[k, :, 1]), 0.0)
+    dist = np.sqrt(gap[..., 0] ** 2 + gap[..., 1] ** 2 + gap[..., 2] ** 2).min(axis=1)  # (M,)
+    out = np.full(len(tcp), cap, dtype=np.float64)
+    np.minimum.at(out, k, dist)
+    return out
 
 
-def pad_scores(p, s, tcp, rot, width, spec, delta, threshold=0.5):
+def pad_scores(p, s, tcp, rot, width, spec, delta, threshold=0.5, loc=None):
     """What each finger will touch first: (K, 2) mean score (NaN where it
     touches nothing seen) and (K, 2) whether any of it scores below ``threshold``.
 
@@ -77,9 +97,10 @@ def pad_scores(p, s, tcp, rot, width, spec, delta, threshold=0.5):
     out on its side, over its whole length (a bottle's lip above its neck, a
     mug's rim above its wall); behind the pad the finger is set back by
     ``spec.pad_thickness``, so a point there must lie that much farther out.
-    Those within ``delta`` of the farthest are its contacts.
+    Those within ``delta`` of the farthest are its contacts.  ``loc``: the
+    cloud in each hand frame, (K, N, 3) float32, if the caller has it.
     """
-    loc = _hand_frame(p, tcp, rot)
+    loc = hand_frame(p, tcp, rot) if loc is None else loc
     x, y, z = loc[..., 0], loc[..., 1], loc[..., 2]
     inside = (np.abs(x) <= spec.finger_width / 2) & (np.abs(y) < width[:, None] / 2)
     inside &= (z >= spec.palm_face_z) & (z <= spec.fingertip_z)

@@ -216,6 +216,34 @@ def _tangent_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return e1, _cross3(normal, e1)
 
 
+# The four slab orientations of round_part_radius: 0, 45, 90 and 135 degrees.
+_SLAB_COS_SIN = tuple(
+    (float(np.cos(a)), float(np.sin(a))) for a in np.deg2rad([0.0, 45.0, 90.0, 135.0])
+)
+
+
+def _quartiles(values: np.ndarray) -> tuple[float, float, float]:
+    """``np.percentile(values, [25, 50, 75])`` (its default linear method, the
+    same arithmetic, so the same floats: tested) without its ~100 us of overhead.
+
+    Args:
+        values: (M,) finite floats, M >= 1.
+    """
+    v = np.sort(values)
+    n = len(v)
+    out = []
+    for q in (0.25, 0.5, 0.75):
+        virtual = n * q + (1 + q * (1 - 1 - 1)) - 1  # numpy's virtual index, alpha = beta = 1
+        lo = int(np.floor(virtual))
+        hi = min(lo + 1, n - 1)
+        lo = min(max(lo, 0), n - 1)
+        gamma = virtual - np.floor(virtual)
+        a, b = v[lo], v[hi]
+        diff = b - a
+        out.append(float(b - diff * (1 - gamma) if gamma >= 0.5 else a + diff * gamma))
+    return out[0], out[1], out[2]
+
+
 def round_part_radius(
     rel: np.ndarray,
     normal: np.ndarray,
@@ -256,23 +284,33 @@ def round_part_radius(
     rel, depth = rel[near], depth[near]
     e1, e2 = _tangent_basis(normal)
     best = np.inf
-    for ang in np.deg2rad([0.0, 45.0, 90.0, 135.0]):
-        u = np.cos(ang) * e1 + np.sin(ang) * e2
+    for c, s in _SLAB_COS_SIN:
+        u = c * e1 + s * e2
         off, across = rel @ u, rel @ _cross3(normal, u)
-        sel = (np.abs(across) <= slab) & (depth > 0) & (depth <= max_depth)
-        sel &= np.abs(off) <= max_depth
+        sel = (np.abs(across) <= slab) & (np.abs(off) <= max_depth)  # depth: prefiltered
+        if np.count_nonzero(sel) < 4:
+            continue  # fewer than four points could never be used
         order = np.argsort(depth[sel], kind="stable")
         dep, lat = depth[sel][order], off[sel][order]
-        gaps = np.flatnonzero(np.diff(dep, prepend=0.0) > gap)
-        end = gaps[0] if len(gaps) else len(dep)
-        dep, lat = dep[:end], lat[:end]
-        use = dep >= max(0.001, 0.25 * dep.max(initial=0.0))
-        if use.sum() < 4:
+        # The first jump in depth larger than gap ends the surface (np.diff with
+        # prepend=0, without its overhead: the same subtractions).
+        steps = np.empty_like(dep)
+        steps[0] = dep[0]
+        np.subtract(dep[1:], dep[:-1], out=steps[1:])
+        jump = steps > gap
+        if jump.any():
+            end = int(jump.argmax())
+            dep, lat = dep[:end], lat[:end]
+        if len(dep) < 4:
+            continue
+        deepest = float(dep[-1])  # sorted
+        use = dep >= max(0.001, 0.25 * deepest)
+        if np.count_nonzero(use) < 4:
             continue
         radii = (lat[use] ** 2 + dep[use] ** 2) / (2.0 * dep[use])
-        q1, med, q3 = np.percentile(radii, [25, 50, 75])
+        q1, med, q3 = _quartiles(radii)
         # Under ~45 degrees of arc seen says nothing about the far side.
-        if (q3 - q1) <= roundness * med and dep.max() >= 0.3 * med:
+        if (q3 - q1) <= roundness * med and deepest >= 0.3 * med:
             best = min(best, float(med))
     return best
 

@@ -32,7 +32,14 @@ from scipy.spatial import cKDTree
 from affsim.checks import check_cloud
 from affsim.sim.contact_pairs import TILTED_SHEET, antipodal_pairs
 from affsim.sim.grasp_pose import GraspPose, GripperSpec
-from affsim.sim.hand_geometry import box_corners, clearance, collide, hand_boxes, pad_scores
+from affsim.sim.hand_geometry import (
+    box_corners,
+    clearance,
+    collide,
+    hand_boxes,
+    hand_frame,
+    pad_scores,
+)
 from affsim.sim.normals import (
     check_planner_scores,
     check_positive,
@@ -340,13 +347,16 @@ def _rank_pairs(
     terms = {t: v[pool] for t, v in terms.items()}
     # What the fingers will really touch decides "in the region": the worse side
     # counts, and a side that touches nothing observed keeps its seed contact's score.
-    pads, off = pad_scores(p, s, tcp, rot, width, spec, config.contact_depth, config.threshold)
+    loc = hand_frame(p, tcp, rot)
+    pads, off = pad_scores(
+        p, s, tcp, rot, width, spec, config.contact_depth, config.threshold, loc=loc
+    )
     seed_region = terms["region"][:, None]
     terms["region"] = np.nanmin(np.where(np.isnan(pads), seed_region, pads), axis=1)
     # One contact off the region fails a grasp: poses whose fingers are
     # predicted to touch region points only come first, best quality first.
     pure = np.where(np.isnan(pads), seed_region >= config.threshold, ~off).all(axis=1)
-    clear = clearance(p, tcp, rot, boxes[pool], width, spec)
+    clear = clearance(p, tcp, rot, boxes[pool], width, spec, config.clearance_scale, loc)
     terms["clearance"] = np.minimum(clear, config.clearance_scale) / config.clearance_scale
     terms["border"] = _border_term(p, s, pi, qi, pair, config)
     quality = sum(weights[t] * terms[t] for t in GRASP_TERMS) / total

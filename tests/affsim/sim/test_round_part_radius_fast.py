@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from affsim.sim.normals import round_part_radius
+from affsim.sim.normals import _quartiles, round_part_radius
 
 
 def _four_full_passes(rel, normal, slab, gap, max_depth, roundness) -> float:
@@ -65,3 +65,10 @@ def test_same_radius_as_four_full_passes(seed: int) -> None:
 def _rotation(rng) -> np.ndarray:
     q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
     return q
+
+
+def test_quartiles_are_numpys_percentiles_to_the_bit() -> None:
+    rng = np.random.default_rng(0)
+    for n in [*range(1, 40), 97, 256, 1001]:
+        for values in (rng.uniform(0.001, 0.05, n), rng.integers(0, 4, n) * 0.01):
+            assert _quartiles(values) == tuple(np.percentile(values, [25, 50, 75]))
