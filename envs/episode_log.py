@@ -7,9 +7,10 @@
   change no record);
 * then each finished episode's record (a dict with ``"episode"``), in
   episode order;
-* after each episode (a batch with several workers):
-  ``{"policy_rng": STATE, "episodes_done": N}``, the policy's generator state,
-  so that a resumed run draws what an uninterrupted one would.
+* after each episode (a batch with several workers), a checkpoint:
+  ``{"policy_rng": STATE, "episodes_done": N}``.  ``affsim eval-policy``
+  plans every episode with its own generator, so its STATE is null: a
+  resumed run needs none to draw what an uninterrupted one would.
 
 Every line is written whole and flushed (then fsynced at each checkpoint), so a
 killed run loses at most the episode in flight.  :meth:`EpisodeLog.open` with

@@ -3,8 +3,15 @@
 The one job of this module: run episodes ``start .. cfg.episodes - 1`` of an
 :class:`affsim.envs.eval_config.EvalConfig`, in one env or in batches of an
 ``AsyncVectorEnv`` (a batch whose worker died runs again in a fresh one, with
-the same seeds and policy draws), turn each finished episode into its record
-and hand it to :class:`Progress` (the tqdm bar and the JSONL log).
+the same seeds), turn each finished episode into its record and hand it to
+:class:`Progress` (the tqdm bar and the JSONL log).
+
+Every episode is planned with its own generator
+(:func:`affsim.envs.policies.episode_rng` of the run's seed and the
+episode's), so its record does not depend on the episodes before it, on the
+number of workers or on a resume.  In a vector env the workers plan
+(:mod:`affsim.envs.worker_planner`); a model scores the batch in this
+process first.
 :mod:`affsim.envs.evaluate` builds the policy, calls :func:`run_episodes` and
 summarises the records.
 """
@@ -22,11 +29,12 @@ from tqdm import tqdm
 
 from affsim.envs.episode_log import EpisodeLog
 from affsim.envs.eval_config import EvalConfig
-from affsim.envs.policies import PredictorPolicy
+from affsim.envs.policies import PredictorPolicy, RandomPolicy
 from affsim.envs.registration import ASYNC_VECTOR_KWARGS
+from affsim.envs.worker_planner import planner_wrapper
 from affsim.io import jsonable
 
-__all__ = ["RECORD_KEYS", "Progress", "WorkerDied", "make_vector_env", "run_episodes"]
+__all__ = ["RECORD_KEYS", "Progress", "WorkerDied", "make_vector_env", "run_episodes", "unbatch"]
 
 
 class WorkerDied(RuntimeError):
@@ -55,27 +63,16 @@ def _record(episode: int, seed: int, info: dict[str, Any], plan) -> dict[str, An
     return rec
 
 
-def _unbatch(batched: Any, i: int) -> Any:
+def unbatch(batched: Any, i: int) -> Any:
     """Sub-environment ``i``'s entry of a vector env's obs or info."""
     if isinstance(batched, dict):
-        return {k: _unbatch(v, i) for k, v in batched.items() if not k.startswith("_")}
+        return {k: unbatch(v, i) for k, v in batched.items() if not k.startswith("_")}
     if isinstance(batched, (tuple, list)):
         return batched[i]
     if isinstance(batched, np.ndarray):
         v = batched[i]
         return v.item() if isinstance(v, np.generic) else v
     return batched
-
-
-def _act_all(policy, obs: list[dict], infos: list[dict]) -> tuple[np.ndarray, list]:
-    """Actions and plan infos for a batch (one predict_batch call for a PredictorPolicy)."""
-    if isinstance(policy, PredictorPolicy):
-        return policy.act_batch(obs, infos), list(policy.last_batch)
-    actions, plans = [], []
-    for o, i in zip(obs, infos, strict=True):
-        actions.append(policy(o, i))
-        plans.append(policy.last)
-    return np.stack(actions), plans
 
 
 class Progress:
@@ -107,8 +104,8 @@ class Progress:
     def add(self, new: list[dict[str, Any]]) -> None:
         self.records.extend(new)
         self.successes += sum(bool(r["success"]) for r in new)
-        rng = getattr(self.policy, "rng", None)
-        self.log.write(new, len(self.records), rng.bit_generator.state if rng else None)
+        # no generator state to keep: every episode is planned with its own
+        self.log.write(new, len(self.records), None)
         self._postfix()
         self.bar.update(len(new))
 
@@ -127,6 +124,7 @@ def run_episodes(cfg: EvalConfig, kwargs: dict, probe, policy, bar: Progress, st
         try:
             for i in range(start, cfg.episodes):
                 obs, info = env.reset(seed=cfg.seed + i)
+                policy.seed_episode(cfg.seed + i)
                 action = policy(obs, info)
                 _, _, _, _, step_info = env.step(action)
                 bar.add([_record(i, cfg.seed + i, step_info, policy.last)])
@@ -141,14 +139,24 @@ def run_episodes(cfg: EvalConfig, kwargs: dict, probe, policy, bar: Progress, st
 _WORKER_FAILURES = (EOFError, ConnectionError, BrokenPipeError, multiprocessing.TimeoutError)
 
 
-def make_vector_env(cfg: EvalConfig, kwargs: dict) -> gym.vector.VectorEnv:
-    """The ``cfg.workers``-worker AsyncVectorEnv of ``cfg.env`` (made anew after a worker dies)."""
+def worker_policy(policy) -> str:
+    """What the workers plan with (:data:`affsim.envs.worker_planner.WORKER_POLICIES`)."""
+    if isinstance(policy, PredictorPolicy):
+        return "scores"  # the model scores here, in one batch; the workers plan
+    return "random" if isinstance(policy, RandomPolicy) else "oracle"
+
+
+def make_vector_env(cfg: EvalConfig, kwargs: dict, policy) -> gym.vector.VectorEnv:
+    """The ``cfg.workers``-worker AsyncVectorEnv of ``cfg.env`` whose workers
+    plan (:class:`affsim.envs.worker_planner.WorkerPlanner`); made anew after a
+    worker dies."""
     # Every step ends every episode, and each batch is reset with explicit seeds.
     return gym.make_vec(
         cfg.env,
         num_envs=cfg.workers,
         vectorization_mode="async",
         vector_kwargs={"autoreset_mode": gym.vector.AutoresetMode.DISABLED, **ASYNC_VECTOR_KWARGS},
+        wrappers=[planner_wrapper(worker_policy(policy), seed=policy.seed)],
         **kwargs,
     )
 
@@ -177,20 +185,15 @@ def _shut(venv, failed: bool = False) -> None:
 
 def _vector_episodes(cfg: EvalConfig, kwargs: dict, policy, bar: Progress, start: int) -> None:
     """Episodes ``start ..`` in batches of ``cfg.workers``; a dead worker's batch is run again."""
-    rng = getattr(policy, "rng", None)
     first, failures = start, 0
-    venv = make_vector_env(cfg, kwargs)
+    venv = make_vector_env(cfg, kwargs, policy)
     try:
         while first < cfg.episodes:
-            # the policy's draws before this batch: a retried batch plans exactly as the first try
-            state = rng.bit_generator.state if rng is not None else None
             try:
                 bar.add(_batch(cfg, venv, policy, first))
             except _WORKER_FAILURES as err:
                 who = _dead_workers(venv)
                 _shut(venv, failed=True)
-                if rng is not None:
-                    rng.bit_generator.state = state
                 failures += 1
                 last = min(first + cfg.workers, cfg.episodes) - 1
                 if failures > cfg.worker_retries:
@@ -205,7 +208,7 @@ def _vector_episodes(cfg: EvalConfig, kwargs: dict, policy, bar: Progress, start
                     f"again in a fresh vector env (try {failures + 1} of {cfg.worker_retries + 1})",
                     file=sys.stderr,
                 )
-                venv = make_vector_env(cfg, kwargs)
+                venv = make_vector_env(cfg, kwargs, policy)
                 continue
             first, failures = first + cfg.workers, 0
     finally:
@@ -218,12 +221,15 @@ def _batch(cfg: EvalConfig, venv, policy, first: int) -> list[dict[str, Any]]:
     m = min(cfg.workers, cfg.episodes - first)
     venv.reset_async(seed=seeds)
     obs_b, info_b = venv.reset_wait(timeout=cfg.worker_timeout_s)
-    obs = [_unbatch(obs_b, j) for j in range(m)]
-    infos = [_unbatch(info_b, j) for j in range(m)]
-    # only the m real episodes are planned: the policy's generator then
-    # draws what one worker's run would, and a resumed run continues it
-    actions, plans = _act_all(policy, obs, infos)
-    pad = np.repeat(actions[:1], cfg.workers - m, axis=0)
-    venv.step_async(np.concatenate([actions, pad]).astype(np.float32))
+    if isinstance(policy, PredictorPolicy):
+        # the m real episodes in one batch; a padding worker plans on zeros
+        obs = [unbatch(obs_b, j) for j in range(m)]
+        scores = list(policy.score_batch(obs, [unbatch(info_b, j) for j in range(m)]))
+        venv.set_attr("pending_scores", scores + [np.zeros_like(scores[0])] * (cfg.workers - m))
+    venv.call_async("plan")
+    planned = venv.call_wait(timeout=cfg.worker_timeout_s)
+    actions = np.stack([a for a, _ in planned]).astype(np.float32)
+    plans = [p for _, p in planned]
+    venv.step_async(actions)
     _, _, _, _, step_b = venv.step_wait(timeout=cfg.worker_timeout_s)
-    return [_record(first + j, seeds[j], _unbatch(step_b, j), plans[j]) for j in range(m)]
+    return [_record(first + j, seeds[j], unbatch(step_b, j), plans[j]) for j in range(m)]

@@ -130,7 +130,10 @@ def load_predictor(
 
 def _header(cfg: EvalConfig) -> dict[str, Any]:
     # what makes the records: a resumed run must match it (episodes and workers change none)
-    return jsonable({**_settings(cfg), "env_kwargs": cfg.make_kwargs()})
+    # policy_rng: logs from before per-episode generators planned otherwise
+    return jsonable(
+        {**_settings(cfg), "env_kwargs": cfg.make_kwargs(), "policy_rng": "per-episode"}
+    )
 
 
 def _settings(cfg: EvalConfig) -> dict[str, Any]:
@@ -162,10 +165,9 @@ def run(cfg: EvalConfig, *, progress: bool | None = None) -> EvalResult:
     elif predictor is not None:
         _check_predictor(predictor, "predictor")
     policy = make_policy(cfg.policy, probe, seed=cfg.seed, predictor=predictor)
-    log, kept, rng_state = EpisodeLog.open(cfg.records_path, _header(cfg), cfg.resume)
+    # every episode is planned with its own generator: a resumed run needs no state
+    log, kept, _ = EpisodeLog.open(cfg.records_path, _header(cfg), cfg.resume)
     kept = kept[: cfg.episodes]
-    if rng_state is not None and getattr(policy, "rng", None) is not None:
-        policy.rng.bit_generator.state = rng_state  # draws as if episodes 0..k-1 had run here
     records: list[dict[str, Any]] = list(kept)
     resumed = len(records)
     bar = Progress(cfg, log, records, policy, cfg.progress if progress is None else progress)

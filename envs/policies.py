@@ -16,7 +16,11 @@ the oracle reads ``info["gt_mask"]``, and only an informed reference
 reads ``info["category"]`` and ``info["affordance"]``.
 
 Each policy owns a ``np.random.Generator`` (``seed``) for the planner's
-sampling, so a run is reproducible.
+sampling, so a run is reproducible.  ``policy.seed_episode(s)`` starts a fresh
+generator for the episode ``reset(seed=s)`` (:func:`episode_rng`):
+``affsim eval-policy`` does so before every episode, so an episode's plan
+depends on its own seed alone, not on the episodes before it, their order, the
+number of workers or where the planning ran.
 """
 
 from __future__ import annotations
@@ -39,6 +43,18 @@ from affsim.envs.actions import (
 from affsim.envs.predictor import InformedPredictor, Predictor, check_scores, is_informed
 from affsim.sim.grasp_pose import GripperSpec
 from affsim.sim.planner import GraspPlannerConfig, TouchPlannerConfig, plan_grasps, plan_touch
+
+# Mixed into each episode's policy seed so that the policy's draws are not the
+# env's own (gymnasium seeds the env's generator with the same integer).
+POLICY_STREAM = 0x5EED_A11C
+
+
+def episode_rng(policy_seed: int | None, episode_seed: int) -> np.random.Generator:
+    """The policy's generator for the episode ``reset(seed=episode_seed)``.
+
+    A function of both seeds alone; ``policy_seed`` None counts as 0.
+    """
+    return np.random.default_rng([POLICY_STREAM, int(policy_seed or 0), int(episode_seed)])
 
 
 @dataclass(frozen=True)
@@ -73,8 +89,13 @@ class RandomPolicy:
 
     def __init__(self, env: gym.Env, seed: int | None = None) -> None:
         self.task, _ = _task(env)
+        self.seed = seed
         self.rng = np.random.default_rng(seed)
         self.last = PlanInfo(False, 0, float("nan"))
+
+    def seed_episode(self, episode_seed: int) -> None:
+        """Draw the next episode's action from :func:`episode_rng`."""
+        self.rng = episode_rng(self.seed, episode_seed)
 
     def __call__(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:
         point = self.rng.uniform(-1.0, 1.0, size=3)
@@ -100,10 +121,15 @@ class _PlannerPolicy:
         base = env.unwrapped
         self.spec: GripperSpec = base.scene_config.gripper
         self.standoff = float(base.config.touch_standoff)
+        self.seed = seed
         self.rng = np.random.default_rng(seed)
         self.grasp_config = grasp_config or GraspPlannerConfig()
         self.touch_config = touch_config or TouchPlannerConfig()
         self.last = PlanInfo(False, 0, float("nan"))
+
+    def seed_episode(self, episode_seed: int) -> None:
+        """Plan the next episode with :func:`episode_rng`."""
+        self.rng = episode_rng(self.seed, episode_seed)
 
     def scores(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:
         raise NotImplementedError
@@ -231,8 +257,8 @@ class PredictorPolicy(_PlannerPolicy):
             ]
         )
 
-    def act_batch(self, obs: list[dict[str, Any]], infos: list[dict[str, Any]]) -> np.ndarray:
-        """(B, D) actions for B observations, scored in one batch call.
+    def score_batch(self, obs: list[dict[str, Any]], infos: list[dict[str, Any]]) -> np.ndarray:
+        """(B, N) scores of B observations in one batch call.
 
         ``predict_batch`` for a Predictor; ``predict_items`` (else
         ``predict_item`` per cloud) for an informed one.
@@ -243,8 +269,22 @@ class PredictorPolicy(_PlannerPolicy):
             raise ValueError(
                 f"the predictor's batch scores have shape {scores.shape}, expected {points.shape[:2]}"
             )
+        return scores
+
+    def act_batch(
+        self,
+        obs: list[dict[str, Any]],
+        infos: list[dict[str, Any]],
+        seeds: list[int] | None = None,
+    ) -> np.ndarray:
+        """(B, D) actions for B observations, scored in one batch call
+        (:meth:`score_batch`); with ``seeds`` (the episodes' reset seeds) each
+        is planned with :meth:`seed_episode` first."""
+        scores = self.score_batch(obs, infos)
         actions, self.last_batch = [], []
-        for o, i, s in zip(obs, infos, scores, strict=True):
+        for j, (o, i, s) in enumerate(zip(obs, infos, scores, strict=True)):
+            if seeds is not None:
+                self.seed_episode(seeds[j])
             actions.append(self.act_from_scores(o, i, s))
             self.last_batch.append(self.last)
         return np.stack(actions)
@@ -283,10 +323,12 @@ __all__ = [
     "GRASP_DIM",
     "POLICIES",
     "POLICY_CLASSES",
+    "POLICY_STREAM",
     "TOUCH_DIM",
     "OraclePolicy",
     "PlanInfo",
     "PredictorPolicy",
     "RandomPolicy",
+    "episode_rng",
     "make_policy",
 ]

@@ -32,7 +32,7 @@ import os
 import re
 import sys
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -150,6 +150,7 @@ def make_vec(
     num_envs: int = 2,
     vectorization_mode: str = "async",
     vector_kwargs: dict[str, Any] | None = None,
+    wrappers: Sequence[Callable[[gym.Env], gym.Wrapper]] | None = None,
     **kwargs: Any,
 ) -> gym.vector.VectorEnv:
     """``gym.make_vec`` with the env's declared autoreset mode (same-step for one-step episodes).
@@ -160,6 +161,9 @@ def make_vec(
         vectorization_mode: "sync" or "async" (one process per sub-environment).
         vector_kwargs: extra arguments of the vector env (async defaults:
             ``context="spawn"``, ``shared_memory=False``).
+        wrappers: applied to each sub-environment in order, as
+            ``gym.make_vec``'s (picklable for async: e.g.
+            :func:`affsim.envs.worker_planner.planner_wrapper`, so the workers plan).
         **kwargs: env kwargs.
     """
     vk: dict[str, Any] = {"autoreset_mode": declared_autoreset_mode(env_id)}
@@ -172,17 +176,27 @@ def make_vec(
         from affsim.envs.worker_guard import GuardedAsyncVectorEnv
 
         register_envs()
-        fns = [functools.partial(_make_registered, env_id, kwargs) for _ in range(num_envs)]
+        wrap = tuple(wrappers or ())
+        fns = [functools.partial(_make_registered, env_id, kwargs, wrap) for _ in range(num_envs)]
         return GuardedAsyncVectorEnv(fns, **vk)
     return gym.make_vec(
-        env_id, num_envs=num_envs, vectorization_mode=vectorization_mode, vector_kwargs=vk, **kwargs
+        env_id,
+        num_envs=num_envs,
+        vectorization_mode=vectorization_mode,
+        vector_kwargs=vk,
+        wrappers=wrappers,
+        **kwargs,
     )
 
 
-def _make_registered(env_id: str, kwargs: dict[str, Any]) -> gym.Env:
-    """``gym.make`` in a (spawned) worker, registering the ids first (no .pth needed)."""
+def _make_registered(env_id: str, kwargs: dict[str, Any], wrappers: tuple = ()) -> gym.Env:
+    """``gym.make`` in a (spawned) worker, registering the ids first (no .pth needed),
+    then ``wrappers`` in order."""
     register_envs()
-    return gym.make(env_id, **kwargs)
+    env = gym.make(env_id, **kwargs)
+    for wrapper in wrappers:
+        env = wrapper(env)
+    return env
 
 
 class InstructionText(spaces.Text):

@@ -108,3 +108,10 @@ def test_resume_refuses_another_configuration(tmp_path: Path) -> None:
     (tmp_path / "x.jsonl").write_text('{"something": "else"}\n')
     with pytest.raises(ValueError, match="not an affsim eval-policy records log"):
         EpisodeLog.open(tmp_path / "x.jsonl", {}, resume=True)
+
+
+@pytest.mark.subprocess
+def test_a_model_scored_here_and_planned_in_workers_gives_the_same_records(tmp_path: Path) -> None:
+    one = run(_cfg(tmp_path / "one.json", 3, predictor=Height()))
+    two = run(_cfg(tmp_path / "two.json", 3, predictor=Height(), workers=2))
+    assert two.records == one.records

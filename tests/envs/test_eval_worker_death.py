@@ -120,7 +120,7 @@ def test_a_worker_that_keeps_dying_stops_the_run_naming_resume(tmp_path: Path, m
         worker_retries=1,
     )
     _DeadVectorEnv.made = 0
-    monkeypatch.setattr(eval_episodes, "make_vector_env", lambda cfg, kwargs: _DeadVectorEnv())
+    monkeypatch.setattr(eval_episodes, "make_vector_env", lambda cfg, kwargs, policy: _DeadVectorEnv())
     with pytest.raises(WorkerDied, match=r"episodes 0-1 \(2 tries.*--resume to continue"):
         run(cfg)
     assert _DeadVectorEnv.made == 2  # the first try and one retry

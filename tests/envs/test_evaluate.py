@@ -6,10 +6,12 @@ import argparse
 import json
 from pathlib import Path
 
+import gymnasium as gym
 import pytest
 
 from affsim.envs.commands import add_eval_policy
 from affsim.envs.evaluate import EvalConfig, config_from_args, load_predictor, run
+from affsim.envs.policies import RandomPolicy, episode_rng
 
 SMALL = {"categories": ["Mug", "Knife"], "n_points": 512, "n_cameras": 1}
 
@@ -63,11 +65,32 @@ def test_bad_config() -> None:
 
 @pytest.mark.subprocess
 @pytest.mark.slow
-def test_workers_run_the_same_episodes(tmp_path: Path) -> None:
-    base = {"env": "affsim/Touch-v0", "policy": "oracle", "episodes": 3, "env_kwargs": SMALL}
+@pytest.mark.parametrize(
+    ("env", "policy"),
+    [("affsim/Touch-v1", "oracle"), ("affsim/Grasp-v1", "oracle"), ("affsim/Touch-v1", "random")],
+)
+def test_workers_run_the_same_episodes(tmp_path: Path, env: str, policy: str) -> None:
+    # With 2 workers the workers plan (WorkerPlanner), in one process the main
+    # process does: every episode's own generator makes them agree.
+    base = {"env": env, "policy": policy, "episodes": 3, "env_kwargs": SMALL}
     one = run(EvalConfig(**base, workers=1, out=str(tmp_path / "1.json")))
     two = run(EvalConfig(**base, workers=2, out=str(tmp_path / "2.json")))
     assert one.records == two.records
+
+
+def test_an_episodes_record_does_not_depend_on_the_episodes_before_it(tmp_path: Path) -> None:
+    # episode 2 of a run is episode 0 of a run started at it (the same env and
+    # policy seeds): its plan is drawn from its own generator
+    base = {"env": "affsim/Grasp-v1", "policy": "random", "env_kwargs": SMALL}
+    whole = run(EvalConfig(**base, episodes=3, out=str(tmp_path / "whole.json")))
+    env = gym.make("affsim/Grasp-v1", **SMALL)
+    obs, info = env.reset(seed=2)
+    policy = RandomPolicy(env, seed=0)
+    policy.rng = episode_rng(0, 2)
+    _, _, _, _, step_info = env.step(policy(obs, info))
+    assert whole.records[2]["success"] == bool(step_info["success"])
+    assert whole.records[2]["terms"] == step_info["terms"]
+    env.close()
 
 
 def test_the_affsim_cli_finds_the_command() -> None:
