@@ -48,17 +48,37 @@ RESET_OPTIONS = ("category", "affordance", "object_index", "question")
 
 @dataclass
 class SceneEntry:
-    """A cached object: its scene and a fixed dense surface sample (object frame)."""
+    """A cached object: its scene and a fixed dense surface sample (object frame).
+
+    The sample (hidden faces culled: a third of a fresh Touch episode) is
+    drawn the first time it is read: a Touch or Grasp episode needs it only
+    for the distance from a contact that missed the region.  A fixed
+    generator makes it the same whenever that is.
+    """
 
     scene: Scene
-    xyz: np.ndarray  # (REGION_SAMPLE, 3) object frame
-    labels: np.ndarray  # (REGION_SAMPLE, 18) bool
+    _sample: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
 
     @classmethod
     def build(cls, obj: LabeledObject, cfg: SceneConfig) -> SceneEntry:
-        # A fixed generator: the region sample is part of the object, not of the episode.
-        s = obj.sample_points(REGION_SAMPLE, np.random.default_rng(0))
-        return cls(Scene(obj, cfg), s.xyz.astype(np.float64), s.labels)
+        return cls(Scene(obj, cfg))
+
+    def _drawn(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._sample is None:
+            # A fixed generator: the region sample is part of the object, not of the episode.
+            s = self.scene.obj.sample_points(REGION_SAMPLE, np.random.default_rng(0))
+            self._sample = (s.xyz.astype(np.float64), s.labels)
+        return self._sample
+
+    @property
+    def xyz(self) -> np.ndarray:
+        """(REGION_SAMPLE, 3) surface points, object frame."""
+        return self._drawn()[0]
+
+    @property
+    def labels(self) -> np.ndarray:
+        """(REGION_SAMPLE, 18) bool affordance labels of :attr:`xyz`."""
+        return self._drawn()[1]
 
 
 class SceneCache:
@@ -118,7 +138,7 @@ class Episode:
     cloud: PointCloud
     workspace: Workspace
     obs: dict[str, Any]
-    region_world: np.ndarray  # (R, 3) the region's surface sample at the placed pose
+    placed_pose: tuple[np.ndarray, np.ndarray]  # the object's (position (3,), rotation (3, 3))
     region_geoms: np.ndarray  # visual geom ids of the region's parts
     region_parts: tuple[str, ...]  # names of the parts carrying the affordance
     view_centre: np.ndarray
@@ -129,6 +149,16 @@ class Episode:
     redraws: int = 0  # draws replaced because the asked region showed too few points
     done: bool = False
     overlay: dict[str, Any] = field(default_factory=dict)  # what render() draws of the action
+    _region_world: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def region_world(self) -> np.ndarray:
+        """(R, 3) the region's surface sample at the placed pose (drawn when first read)."""
+        if self._region_world is None:
+            aff = vocab.AFFORDANCE_INDEX[self.affordance]
+            p, r = self.placed_pose
+            self._region_world = self.entry.xyz[self.entry.labels[:, aff]] @ r.T + p
+        return self._region_world
 
     def info(self) -> dict[str, Any]:
         """The episode's names, reported in every ``info``."""
@@ -301,7 +331,6 @@ class EpisodeSampler:
                 obs["depth"] = np.clip(depth, 0.0, MAX_DEPTH).astype(np.float32)
         if cfg.observe_normals:
             obs["normals"] = np.clip(cloud.normals, -1.0, 1.0).astype(np.float32)
-        aff = vocab.AFFORDANCE_INDEX[affordance]
         region_parts = [i for i, p in enumerate(scene.obj.parts) if affordance in p.affordances]
         corners = scene.to_world(_corners(scene.obj.bounds))
         centre = corners.mean(axis=0)
@@ -315,7 +344,7 @@ class EpisodeSampler:
             cloud=cloud,
             workspace=Workspace.from_points(obs["points"]),
             obs=obs,
-            region_world=scene.to_world(entry.xyz[entry.labels[:, aff]]),
+            placed_pose=tuple(np.array(a, dtype=np.float64) for a in scene.object_pose()),
             region_geoms=np.flatnonzero(scene.visual_geom & np.isin(scene.geom_part, region_parts)),
             region_parts=tuple(scene.obj.parts[i].name for i in region_parts),
             view_centre=centre,

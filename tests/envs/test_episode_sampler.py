@@ -12,6 +12,7 @@ from affsim.envs.episodes import (
     place_and_observe,
     region_points,
 )
+from affsim.envs.policies import OraclePolicy
 from affsim.objects import make_object
 from affsim.sim.scene import Scene, SceneConfig
 from affsim.sim.sensors import PointCloudSensor
@@ -84,3 +85,22 @@ def test_place_and_observe_places_in_range_and_observes() -> None:
     again = place_and_observe(scene, np.random.default_rng(0), 0.05, sensor)
     np.testing.assert_array_equal(again[2].points, cloud.points)
     sensor.close()
+
+
+def test_the_region_sample_is_drawn_only_when_a_distance_needs_it() -> None:
+    # A contact in the region needs no distance: the culled surface sample
+    # (a third of a fresh Touch episode) is never drawn; a miss draws it, and
+    # it is the same sample a fresh entry draws.
+    env = gym.make("affsim/Touch-v1", categories=["Mug"], n_points=512, n_cameras=1)
+    obs, info = env.reset(seed=0)
+    ep = env.unwrapped._episode
+    policy = OraclePolicy(env, seed=0)
+    policy.seed_episode(0)
+    _, _, _, _, step = env.step(policy(obs, info))
+    assert step["success"] and step["distance_to_region"] == 0.0
+    assert ep.entry._sample is None
+    region = ep.region_world  # read now: drawn
+    assert ep.entry._sample is not None and len(region) > 0
+    fresh = type(ep.entry)(ep.entry.scene)
+    np.testing.assert_array_equal(fresh.xyz, ep.entry.xyz)
+    env.close()
