@@ -89,6 +89,7 @@ def grasp_pictures(cfg: DemoConfig, predictor, out: Path) -> list[tuple[Path, di
     shots = []
     for i in range(cfg.grasps):
         obs, info = env.reset(seed=1000 + i)
+        policy.seed_episode(1000 + i)  # as eval-policy plans: each episode its own draws
         _, _, _, _, step = env.step(policy(obs, info))
         path = _save_rgb(env.render(), out / f"grasp_{i}.png")
         shots.append(
