@@ -75,10 +75,15 @@ class TasksConfig:
     # an object library (affsim import) to play on instead of the procedural objects
     objects: str = ""
     split: str = "test"  # object split ("all" with objects: every object of the library)
+    # vector-env workers per evaluation (they plan; a model scores in this process);
+    # the records are the same for any number
+    workers: int = 1
 
     def __post_init__(self) -> None:
         if not isinstance(self.episodes, int) or self.episodes < 1:
             raise ValueError(f"episodes must be a positive integer, got {self.episodes!r}")
+        if not isinstance(self.workers, int) or self.workers < 1:
+            raise ValueError(f"workers must be a positive integer, got {self.workers!r}")
         if self.split == "all" and not self.objects:
             raise ValueError("split 'all' needs objects (a library); procedural splits are train/val/test")
 
@@ -183,6 +188,7 @@ def run(cfg: TasksConfig) -> dict:
                         **dict(cfg.env_kwargs),
                     },
                     out=str(out / f"{env_id.split('/')[-1]}_{name}.json"),
+                    workers=cfg.workers,
                     overwrite=True,  # a rerun of the suite replaces its own results
                 )
             )
@@ -295,6 +301,12 @@ def main(argv=None) -> None:
         "category outside the 23 (it has no paraphrases)",
     )
     p.add_argument("--split", default="test", help="object split: train, val, test (or all with --objects)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=TasksConfig.workers,
+        help="vector-env workers per evaluation (the same records for any number)",
+    )
     p.add_argument("--no-results", action="store_true", help="do not write benchmarks/RESULTS.md")
     a = p.parse_args(argv)
     doc = run(
@@ -308,6 +320,7 @@ def main(argv=None) -> None:
             categories=tuple(c for c in a.categories.split(",") if c),
             objects=a.objects,
             split=a.split,
+            workers=a.workers,
         )
     )
     print(to_markdown(doc))

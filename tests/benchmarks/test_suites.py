@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -151,6 +152,7 @@ def test_prior_data_default_is_the_recorded_training_data(eval_data, tmp_path) -
 
 
 @pytest.mark.slow
+@pytest.mark.subprocess  # the workers=2 run
 def test_task_suite_reports_the_informed_references(eval_data, tmp_path) -> None:
     cfg = tasks.TasksConfig(
         episodes=2,
@@ -177,6 +179,9 @@ def test_task_suite_reports_the_informed_references(eval_data, tmp_path) -> None
         )
         assert prior["predictor"] == "affsim.benchmarks.references:category_prior"
         assert prior["predictor_kwargs"] == {"data": str(eval_data)}
+    # two workers plan (the references score here, in one batch): the same results
+    two = tasks.run(dataclasses.replace(cfg, workers=2, out=str(tmp_path / "tasks-2")))
+    assert two["envs"] == doc["envs"]
     md = tasks.to_markdown(doc)
     assert "| Whole object |" in md and "| Category prior |" in md
     assert "Whole object and Category prior are informed references" in md
