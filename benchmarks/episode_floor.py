@@ -10,9 +10,9 @@ then what no implementation can skip, on the same episode's object:
   construction in Python not counted);
 * **renders**: one raw depth render (``mujoco.Renderer``, warm, 320x240) of
   each sensor camera in its episode pose;
-* **physics**: as many ``mj_step`` as the episode took (counted), run in C by
-  one ``mj_step(..., nstep=k)`` from the episode's final state (the hand
-  holding or touching the object: contacts active) with no Python between steps.
+* **physics**: the time spent inside the episode's own ``mj_step`` calls
+  (each timed around the C call), i.e. the same steps in the same states
+  without the Python that drives them.
 
 Floor = compile + renders + physics; the table gives the episode over its
 floor (median over episodes) and the share of each part.  The first episode
@@ -72,14 +72,18 @@ class FloorRow:
 
 
 class _StepCounter:
-    """Counts mj_step calls (the module attribute every affsim caller goes through)."""
+    """Counts and times mj_step calls (the module attribute every affsim caller
+    goes through): ``count`` steps, ``seconds`` inside the C calls."""
 
     def __init__(self) -> None:
-        self.count, self._real = 0, mujoco.mj_step
+        self.count, self.seconds, self._real = 0, 0.0, mujoco.mj_step
 
     def __call__(self, m, d, *args, **kwargs):
         self.count += int(kwargs.get("nstep", args[0] if args else 1))
-        return self._real(m, d, *args, **kwargs)
+        t = time.perf_counter()
+        out = self._real(m, d, *args, **kwargs)
+        self.seconds += time.perf_counter() - t
+        return out
 
     def __enter__(self) -> _StepCounter:
         mujoco.mj_step = self
@@ -89,7 +93,7 @@ class _StepCounter:
         mujoco.mj_step = self._real
 
 
-def _floor_parts(scene, cams: list[int], steps: int, height: int, width: int) -> tuple[float, ...]:
+def _floor_parts(scene, cams: list[int], height: int, width: int) -> tuple[float, float]:
     spec = build_spec(scene.obj, scene.cfg)
     t = time.perf_counter()
     spec.compile()
@@ -104,12 +108,7 @@ def _floor_parts(scene, cams: list[int], steps: int, height: int, width: int) ->
         renderer.render()
     renders_s = time.perf_counter() - t
     renderer.close()
-    data = mujoco.MjData(scene.model)
-    mujoco.mj_copyData(data, scene.model, scene.data)
-    t = time.perf_counter()
-    mujoco.mj_step(scene.model, data, nstep=max(steps, 1))
-    physics_s = time.perf_counter() - t
-    return compile_s, renders_s, physics_s
+    return compile_s, renders_s
 
 
 def measure(cfg: FloorConfig) -> list[FloorRow]:
@@ -129,8 +128,8 @@ def measure(cfg: FloorConfig) -> list[FloorRow]:
         scene = base._episode.entry.scene
         cams = [int(c) for c in scene.cameras]
         cam = base._sampler.sensor.cfg  # the episode's own camera size
-        parts = _floor_parts(scene, cams, counter.count, cam.height, cam.width)
-        rows.append(FloorRow(seed, episode_s, *parts, counter.count))
+        parts = _floor_parts(scene, cams, cam.height, cam.width)
+        rows.append(FloorRow(seed, episode_s, *parts, counter.seconds, counter.count))
     env.close()
     return rows
 
@@ -146,7 +145,7 @@ def report(cfg: FloorConfig, rows: list[FloorRow], load: float) -> str:
         "|---|---:|---:|",
         f"| compile (`MjSpec.compile`) | {med(lambda r: r.compile):.3f} | {med(lambda r: r.compile / r.floor):.0%} |",
         f"| renders (one raw depth render per camera) | {med(lambda r: r.renders):.3f} | {med(lambda r: r.renders / r.floor):.0%} |",
-        f"| physics ({med(lambda r: r.steps):.0f} steps in one C call) | {med(lambda r: r.physics):.3f} | {med(lambda r: r.physics / r.floor):.0%} |",
+        f"| physics (the episode's {med(lambda r: r.steps):.0f} mj_step calls, C time) | {med(lambda r: r.physics):.3f} | {med(lambda r: r.physics / r.floor):.0%} |",
         f"| **floor** | {med(lambda r: r.floor):.3f} | 100% |",
         f"| **episode** (reset + plan + step) | {med(lambda r: r.episode):.3f} | "
         f"{med(lambda r: r.episode / r.floor):.2f}x the floor |",

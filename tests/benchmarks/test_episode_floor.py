@@ -16,7 +16,7 @@ def test_a_touch_episode_and_its_floor() -> None:
     assert 0 < row.compile and 0 < row.renders and 0 < row.physics
     assert row.episode > row.floor  # the episode does everything the floor does, and more
     body = report(cfg, [row], load=0.0)
-    assert "x the floor" in body and f"{row.steps} steps in one C call" in body
+    assert "x the floor" in body and f"the episode's {row.steps} mj_step calls" in body
     assert mujoco.mj_step is _StepCounter()._real  # the counter is gone after the episode
 
 
@@ -27,4 +27,5 @@ def test_the_step_counter_counts_nstep_and_restores_mj_step() -> None:
     with _StepCounter() as c:
         mujoco.mj_step(m, d)
         mujoco.mj_step(m, d, nstep=5)
-    assert c.count == 6 and mujoco.mj_step is real and d.time == pytest.approx(6 * m.opt.timestep)
+    assert c.count == 6 and c.seconds > 0 and mujoco.mj_step is real
+    assert d.time == pytest.approx(6 * m.opt.timestep)
