@@ -126,7 +126,10 @@ class GraspEnv(AffordanceEnv):
         positions = np.array([c.position for c in contacts], dtype=np.float64).reshape(-1, 3)
         if len(contacts):
             in_region = np.array([ep.affordance in c.affordances for c in contacts])
-            d = np.where(in_region, 0.0, self._distance_to_region(ep, positions))
+            # every contact on the region: no distance to measure (nor its sample to draw)
+            d = np.zeros(len(contacts))
+            if not in_region.all():
+                d[~in_region] = self._distance_to_region(ep, positions[~in_region])
             dist = float(d.mean())
         else:
             dist = float(self._distance_to_region(ep, pose.position[None])[0])

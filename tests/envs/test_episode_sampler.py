@@ -104,3 +104,15 @@ def test_the_region_sample_is_drawn_only_when_a_distance_needs_it() -> None:
     fresh = type(ep.entry)(ep.entry.scene)
     np.testing.assert_array_equal(fresh.xyz, ep.entry.xyz)
     env.close()
+
+
+def test_a_grasp_on_the_region_draws_no_region_sample() -> None:
+    env = gym.make("affsim/Grasp-v1", categories=["Knife"], n_points=1024, n_cameras=1)
+    obs, info = env.reset(seed=0)
+    policy = OraclePolicy(env, seed=0)
+    policy.seed_episode(0)
+    _, _, _, _, step = env.step(policy(obs, info))
+    assert step["terms"]["all_contacts_in_region"] and step["n_contacts"] > 0
+    assert step["distance_to_region"] == 0.0
+    assert env.unwrapped._episode.entry._sample is None
+    env.close()
