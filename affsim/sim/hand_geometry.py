@@ -38,7 +38,11 @@ def hand_frame(p, tcp, rot):
     """(K, N, 3) float32 cloud points in each hand frame."""
     rot32 = rot.astype(np.float32)
     shift = np.matmul(tcp.astype(np.float32)[:, None], rot32)  # (K, 1, 3)
-    return np.matmul(p.astype(np.float32)[None], rot32) - shift
+    # One (N, 3) @ (3, 3K) product instead of K stacked (N, 3) @ (3, 3): half
+    # the time, the same floats (each entry is the same 3-term dot product).
+    k = len(rot32)
+    flat = p.astype(np.float32) @ rot32.transpose(1, 0, 2).reshape(3, 3 * k)  # (N, 3K)
+    return np.ascontiguousarray(flat.reshape(len(p), k, 3).transpose(1, 0, 2)) - shift
 
 
 def collide(p, tcp, rot, boxes, chunk=64):

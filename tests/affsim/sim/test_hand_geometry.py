@@ -51,3 +51,14 @@ def test_clearance_of_one_point_beside_a_finger() -> None:
     # between the pads: the grasped object, no obstacle
     inside = np.array([[0.0, 0.0, z_mid]])
     assert clearance(inside, tcp, rot, boxes, width, SPEC)[0] == np.inf
+
+
+def test_hand_frame_is_the_stacked_product_to_the_bit() -> None:
+    rng = np.random.default_rng(5)
+    p = rng.uniform(-0.2, 0.2, (2000, 3))
+    tcp, rot, _ = _poses(rng, 37)
+    rot32 = rot.astype(np.float32)
+    stacked = np.matmul(p.astype(np.float32)[None], rot32) - np.matmul(
+        tcp.astype(np.float32)[:, None], rot32
+    )
+    np.testing.assert_array_equal(hand_frame(p, tcp, rot), stacked)
