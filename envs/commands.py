@@ -47,7 +47,22 @@ def add_eval_policy(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--episodes", type=int, default=100, help="episodes to run")
     p.add_argument("--split", default="test", help="object split: train, val or test")
     p.add_argument("--seed", type=int, default=0, help="episode i is reset(seed=SEED + i)")
-    p.add_argument("--workers", type=int, default=1, help="> 1: an AsyncVectorEnv")
+    p.add_argument(
+        "--workers", type=int, default=1, help="> 1: an AsyncVectorEnv (local) or Ray CPUs (ray)"
+    )
+    p.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="local: this process or an AsyncVectorEnv; ray: seeded chunks of episodes as Ray "
+        "tasks (the .[ray] extra); the same records either way",
+    )
+    p.add_argument(
+        "--address",
+        default=None,
+        help="with --backend ray: a running cluster ('auto', 'ray://HOST:PORT'); default: start "
+        "a local Ray with --workers CPUs",
+    )
     p.add_argument("--categories", default="", help="comma list (default: all the task has)")
     p.add_argument("--instruction-split", default=None, help=INSTRUCTION_SPLIT_HELP)
     p.add_argument(

@@ -17,7 +17,9 @@ from typing import Any
 from affsim.envs.policies import POLICIES
 from affsim.plugins import predictor_label, spec_name
 
-__all__ = ["EvalConfig", "default_instruction_split", "safe_name"]
+__all__ = ["BACKENDS", "EvalConfig", "default_instruction_split", "safe_name"]
+
+BACKENDS = ("local", "ray")
 
 
 @dataclass(frozen=True)
@@ -48,6 +50,13 @@ class EvalConfig:
     # workers > 1: fresh vector envs tried for one batch whose worker died, before giving up
     worker_retries: int = 2
     worker_timeout_s: float = 900.0  # a worker silent this long (reset or step) counts as dead
+    # "local" (this process or an AsyncVectorEnv of `workers`) or "ray" (seeded
+    # chunks of episodes as Ray tasks on `workers` CPUs: envs/eval_ray.py); the
+    # same records either way
+    backend: str = "local"
+    # ray: None starts a local Ray with `workers` CPUs; "auto" or "ray://HOST:PORT"
+    # joins a running cluster
+    address: str | None = None
 
     def __post_init__(self) -> None:
         if self.policy is None:
@@ -58,6 +67,10 @@ class EvalConfig:
             raise ValueError(f"episodes must be positive, got {self.episodes}")
         if self.workers < 1:
             raise ValueError(f"workers must be >= 1, got {self.workers}")
+        if self.backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {self.backend!r}")
+        if self.address is not None and self.backend != "ray":
+            raise ValueError(f"--address {self.address!r} needs --backend ray")
         if self.seed < 0:
             raise ValueError(f"seed must be non-negative, got {self.seed}")
         if (self.policy == "predictor") != (self.predictor is not None):

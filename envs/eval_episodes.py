@@ -34,7 +34,15 @@ from affsim.envs.registration import ASYNC_VECTOR_KWARGS
 from affsim.envs.worker_planner import planner_wrapper
 from affsim.io import jsonable
 
-__all__ = ["RECORD_KEYS", "Progress", "WorkerDied", "make_vector_env", "run_episodes", "unbatch"]
+__all__ = [
+    "RECORD_KEYS",
+    "Progress",
+    "WorkerDied",
+    "episode_record",
+    "make_vector_env",
+    "run_episodes",
+    "unbatch",
+]
 
 
 class WorkerDied(RuntimeError):
@@ -56,7 +64,8 @@ RECORD_KEYS = (
 )
 
 
-def _record(episode: int, seed: int, info: dict[str, Any], plan) -> dict[str, Any]:
+def episode_record(episode: int, seed: int, info: dict[str, Any], plan) -> dict[str, Any]:
+    """An episode's record: its index and seed, the step info's :data:`RECORD_KEYS`, planned."""
     rec = {"episode": episode, "seed": seed}
     rec.update({k: jsonable(info[k]) for k in RECORD_KEYS if k in info})
     rec["planned"] = bool(plan.planned)
@@ -119,7 +128,12 @@ def run_episodes(cfg: EvalConfig, kwargs: dict, probe, policy, bar: Progress, st
     if start >= cfg.episodes:
         probe.close()
         return
-    if cfg.workers == 1:
+    if cfg.backend == "ray":
+        from affsim.envs.eval_ray import ray_episodes  # Ray is an optional extra
+
+        probe.close()
+        ray_episodes(cfg, kwargs, bar, start)
+    elif cfg.workers == 1:
         env = probe
         try:
             for i in range(start, cfg.episodes):
@@ -127,7 +141,7 @@ def run_episodes(cfg: EvalConfig, kwargs: dict, probe, policy, bar: Progress, st
                 policy.seed_episode(cfg.seed + i)
                 action = policy(obs, info)
                 _, _, _, _, step_info = env.step(action)
-                bar.add([_record(i, cfg.seed + i, step_info, policy.last)])
+                bar.add([episode_record(i, cfg.seed + i, step_info, policy.last)])
         finally:
             env.close()
     else:
@@ -232,4 +246,4 @@ def _batch(cfg: EvalConfig, venv, policy, first: int) -> list[dict[str, Any]]:
     plans = [p for _, p in planned]
     venv.step_async(actions)
     _, _, _, _, step_b = venv.step_wait(timeout=cfg.worker_timeout_s)
-    return [_record(first + j, seeds[j], unbatch(step_b, j), plans[j]) for j in range(m)]
+    return [episode_record(first + j, seeds[j], unbatch(step_b, j), plans[j]) for j in range(m)]

@@ -322,6 +322,8 @@ def config_from_args(args: argparse.Namespace) -> EvalConfig:
         split=args.split,
         seed=args.seed,
         workers=args.workers,
+        backend=getattr(args, "backend", "local"),
+        address=getattr(args, "address", None),
         out=args.out,
         env_kwargs=kwargs,
         predictor=args.predictor,
