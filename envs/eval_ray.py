@@ -25,6 +25,9 @@ from affsim.envs.eval_config import EvalConfig
 
 __all__ = ["ray_episodes", "run_chunk"]
 
+# No network at run time: Ray's usage-stats report stays off unless the user asks for it.
+os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+
 # The env and policy of this (worker) process, by the run they belong to.
 _WORKER_STATE: dict[str, tuple[gym.Env, Any]] = {}
 
