@@ -44,19 +44,29 @@ def test_the_sampler_sees_fds_memory_and_threads_come_and_go(tmp_path) -> None:
     # did not move.)
     block = mmap.mmap(-1, 200 * 1024 * 1024)
     block[::4096] = b"x" * len(block[::4096])
-    stop = threading.Event()
-    t = threading.Thread(target=stop.wait)
-    t.start()
     during = sample_process()
-    stop.set()
-    t.join()
     for f in files:
         f.close()
     assert during.fds == before.fds + 5
     assert during.rss_mb - before.rss_mb > 150
-    assert during.threads_os == before.threads_os + 1
-    assert during.threads_py == before.threads_py + 1
     block.close()
+    # One more thread, seen by the OS and by Python.  Other threads of a
+    # long-lived xdist worker (left by earlier tests' GL contexts or Ray) may
+    # end between two samples, so the OS count is tried a few times.
+    deltas = []
+    for _ in range(5):
+        before = sample_process()
+        stop = threading.Event()
+        t = threading.Thread(target=stop.wait)
+        t.start()
+        during = sample_process()
+        stop.set()
+        t.join()
+        assert during.threads_py == before.threads_py + 1
+        deltas.append(during.threads_os - before.threads_os)
+        if deltas[-1] == 1:
+            break
+    assert 1 in deltas, deltas
 
 
 def _series(slope_mb_per_1000: float, fds=lambda ep: 6, warm_noise: float = 300.0) -> list[Sample]:
