@@ -27,6 +27,7 @@ fraction of the oracle's (references and models alike).
 from __future__ import annotations
 
 import argparse
+import contextlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -75,15 +76,19 @@ class TasksConfig:
     # an object library (affsim import) to play on instead of the procedural objects
     objects: str = ""
     split: str = "test"  # object split ("all" with objects: every object of the library)
-    # vector-env workers per evaluation (they plan; a model scores in this process);
-    # the records are the same for any number
+    # vector-env workers per evaluation (they plan; a model scores in this process),
+    # or Ray CPUs; the records are the same for any number and either backend
     workers: int = 1
+    backend: str = "local"  # "local" or "ray" (one Ray session for the whole suite)
+    address: str | None = None  # ray: a running cluster ("auto", "ray://..."); None: start one
 
     def __post_init__(self) -> None:
         if not isinstance(self.episodes, int) or self.episodes < 1:
             raise ValueError(f"episodes must be a positive integer, got {self.episodes!r}")
         if not isinstance(self.workers, int) or self.workers < 1:
             raise ValueError(f"workers must be a positive integer, got {self.workers!r}")
+        if self.backend not in ("local", "ray"):
+            raise ValueError(f"backend must be 'local' or 'ray', got {self.backend!r}")
         if self.split == "all" and not self.objects:
             raise ValueError("split 'all' needs objects (a library); procedural splits are train/val/test")
 
@@ -155,19 +160,11 @@ def policies(cfg: TasksConfig, prior_data: Path | None) -> dict[str, tuple[str, 
     return rows
 
 
-def run(cfg: TasksConfig) -> dict:
-    from affsim import vocab
+def _evaluate_rows(cfg: TasksConfig, rows: dict, categories: dict, out: Path) -> dict:
+    """Every policy row on every env: success, interval, per category, ratio to the oracle."""
     from affsim.envs.eval_config import EvalConfig
     from affsim.envs.evaluate import run as evaluate
 
-    categories = env_categories(cfg)
-    unknown = sorted({c for cs in categories.values() for c in cs if not vocab.is_known_category(c)})
-    # the prior carries labels from procedural training shapes: none of a new category
-    prior_data = None if unknown else resolve_prior_data(cfg)
-    if unknown:
-        print(f"tasks: no Category prior row: no training shapes of {', '.join(unknown)}")
-    rows = policies(cfg, prior_data)
-    out = Path(cfg.out)
     result: dict[str, dict] = {}
     for env_id in ENV_IDS:
         result[env_id] = {}
@@ -189,6 +186,8 @@ def run(cfg: TasksConfig) -> dict:
                     },
                     out=str(out / f"{env_id.split('/')[-1]}_{name}.json"),
                     workers=cfg.workers,
+                    backend=cfg.backend,
+                    address=cfg.address,
                     overwrite=True,  # a rerun of the suite replaces its own results
                 )
             )
@@ -200,6 +199,28 @@ def run(cfg: TasksConfig) -> dict:
         oracle = result[env_id]["Oracle"]["success_rate"]
         for row in result[env_id].values():
             row["ratio_to_oracle"] = row["success_rate"] / oracle if oracle else None
+    return result
+
+
+def run(cfg: TasksConfig) -> dict:
+    from affsim import vocab
+    from affsim.envs.eval_config import EvalConfig
+
+    categories = env_categories(cfg)
+    unknown = sorted({c for cs in categories.values() for c in cs if not vocab.is_known_category(c)})
+    # the prior carries labels from procedural training shapes: none of a new category
+    prior_data = None if unknown else resolve_prior_data(cfg)
+    if unknown:
+        print(f"tasks: no Category prior row: no training shapes of {', '.join(unknown)}")
+    rows = policies(cfg, prior_data)
+    out = Path(cfg.out)
+    session = contextlib.nullcontext()
+    if cfg.backend == "ray":  # one Ray start-up for every evaluation of the suite
+        from affsim.envs.eval_ray import ray_session
+
+        session = ray_session(EvalConfig(backend="ray", workers=cfg.workers, address=cfg.address))
+    with session:
+        result = _evaluate_rows(cfg, rows, categories, out)
     doc = {
         "episodes": cfg.episodes,
         "instruction_split": cfg.instruction_split,
@@ -307,6 +328,8 @@ def main(argv=None) -> None:
         default=TasksConfig.workers,
         help="vector-env workers per evaluation (the same records for any number)",
     )
+    p.add_argument("--backend", choices=("local", "ray"), default="local", help="where episodes run")
+    p.add_argument("--address", default=None, help="--backend ray: a running cluster (auto, ray://...)")
     p.add_argument("--no-results", action="store_true", help="do not write benchmarks/RESULTS.md")
     a = p.parse_args(argv)
     doc = run(
@@ -321,6 +344,8 @@ def main(argv=None) -> None:
             objects=a.objects,
             split=a.split,
             workers=a.workers,
+            backend=a.backend,
+            address=a.address,
         )
     )
     print(to_markdown(doc))

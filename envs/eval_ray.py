@@ -15,15 +15,18 @@ in seed order, so the JSONL log and ``--resume`` work as they do locally.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
+import uuid
+from collections.abc import Iterator
 from typing import Any
 
 import gymnasium as gym
 
 from affsim.envs.eval_config import EvalConfig
 
-__all__ = ["ray_episodes", "run_chunk"]
+__all__ = ["ray_episodes", "ray_session", "run_chunk"]
 
 # No network at run time: Ray's usage-stats report stays off unless the user asks for it.
 os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
@@ -67,6 +70,19 @@ def _init(ray, cfg: EvalConfig) -> bool:
     return True
 
 
+@contextlib.contextmanager
+def ray_session(cfg: EvalConfig) -> Iterator[Any]:
+    """Ray, started (or joined) for the block and shut down after it if this
+    started it: several evaluations (a task suite) then share one start-up."""
+    ray = _import_ray()
+    started = _init(ray, cfg)
+    try:
+        yield ray
+    finally:
+        if started:
+            ray.shutdown()
+
+
 def _payload(cfg: EvalConfig, kwargs: dict) -> dict[str, Any]:
     """What a worker needs to build the run's env and policy (picklable)."""
     return {
@@ -76,7 +92,9 @@ def _payload(cfg: EvalConfig, kwargs: dict) -> dict[str, Any]:
         "seed": cfg.seed,
         "predictor": cfg.predictor,  # a MODULE:FACTORY spec (loaded in the worker) or an object
         "predictor_kwargs": dict(cfg.predictor_kwargs),
-        "run": f"{os.getpid()}:{id(cfg)}",  # this run's env and policy, not an earlier run's
+        # this run's env and policy, never an earlier run's in the same Ray session
+        # (a task suite's evaluations share one; id(cfg) can be reused once freed)
+        "run": uuid.uuid4().hex,
     }
 
 
@@ -124,9 +142,7 @@ def ray_episodes(cfg: EvalConfig, kwargs: dict, bar, start: int, chunk: int | No
             tasks per worker (small enough to balance, large enough that a
             task's start-up is small beside its episodes).
     """
-    ray = _import_ray()
-    started = _init(ray, cfg)
-    try:
+    with ray_session(cfg) as ray:
         left = cfg.episodes - start
         size = chunk or max(1, math.ceil(left / (4 * cfg.workers)))
         task = ray.remote(num_cpus=1, max_retries=cfg.worker_retries)(run_chunk)
@@ -137,6 +153,3 @@ def ray_episodes(cfg: EvalConfig, kwargs: dict, bar, start: int, chunk: int | No
         ]
         for ref in refs:  # in seed order; the later tasks run meanwhile
             bar.add(ray.get(ref))
-    finally:
-        if started:
-            ray.shutdown()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import json
 
 import numpy as np
@@ -182,6 +183,12 @@ def test_task_suite_reports_the_informed_references(eval_data, tmp_path) -> None
     # two workers plan (the references score here, in one batch): the same results
     two = tasks.run(dataclasses.replace(cfg, workers=2, out=str(tmp_path / "tasks-2")))
     assert two["envs"] == doc["envs"]
+    # on Ray (one session for the suite; each worker loads the references itself)
+    if importlib.util.find_spec("ray") is not None:
+        ray_doc = tasks.run(
+            dataclasses.replace(cfg, workers=2, backend="ray", out=str(tmp_path / "tasks-ray"))
+        )
+        assert ray_doc["envs"] == doc["envs"]
     md = tasks.to_markdown(doc)
     assert "| Whole object |" in md and "| Category prior |" in md
     assert "Whole object and Category prior are informed references" in md

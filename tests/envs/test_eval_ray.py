@@ -62,6 +62,11 @@ def test_chunking_resume_and_a_dead_worker_change_no_record(tmp_path: Path) -> N
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
         whole = run(_cfg(tmp_path, "whole", backend="ray", workers=2))
+        # a second evaluation in the same session gets its own env and policy in
+        # the workers (the task suite's case), not the first one's
+        rnd = run(_cfg(tmp_path, "rnd", backend="ray", workers=2, policy="random"))
+        assert rnd.records == run(_cfg(tmp_path, "rnd-local", policy="random")).records
+        assert rnd.records != whole.records
         # one episode per task
         bar, one = _Collect(), _cfg(tmp_path, "x", backend="ray", workers=2)
         eval_ray.ray_episodes(one, one.make_kwargs(), bar, 0, chunk=1)
