@@ -271,20 +271,11 @@ class PredictorPolicy(_PlannerPolicy):
             )
         return scores
 
-    def act_batch(
-        self,
-        obs: list[dict[str, Any]],
-        infos: list[dict[str, Any]],
-        seeds: list[int] | None = None,
-    ) -> np.ndarray:
-        """(B, D) actions for B observations, scored in one batch call
-        (:meth:`score_batch`); with ``seeds`` (the episodes' reset seeds) each
-        is planned with :meth:`seed_episode` first."""
+    def act_batch(self, obs: list[dict[str, Any]], infos: list[dict[str, Any]]) -> np.ndarray:
+        """(B, D) actions for B observations, scored in one batch call (:meth:`score_batch`)."""
         scores = self.score_batch(obs, infos)
         actions, self.last_batch = [], []
-        for j, (o, i, s) in enumerate(zip(obs, infos, scores, strict=True)):
-            if seeds is not None:
-                self.seed_episode(seeds[j])
+        for o, i, s in zip(obs, infos, scores, strict=True):
             actions.append(self.act_from_scores(o, i, s))
             self.last_batch.append(self.last)
         return np.stack(actions)
