@@ -15,6 +15,7 @@ from pathlib import Path
 
 from affsim import vocab
 from affsim.library_cli import add_import_parser, add_objects_library_args
+from affsim.ray_backend import BACKENDS
 
 
 @dataclass(frozen=True)
@@ -174,7 +175,21 @@ def _add_dataset_parser(sub) -> None:
     b.add_argument("--categories", default="", help="comma list (default: all 23)")
     b.add_argument("--n-views", type=int, default=4, help="partial views per shape")
     b.add_argument("--points", type=int, default=2048, help="points per cloud")
-    b.add_argument("--workers", type=int, default=1, help="worker processes")
+    b.add_argument(
+        "--workers", type=int, default=1, help="worker processes (with --backend ray: Ray CPUs)"
+    )
+    b.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default="local",
+        help="local: processes on this machine; ray: shards as Ray tasks (pip install -e '.[ray]')",
+    )
+    b.add_argument(
+        "--address",
+        default=None,
+        help="with --backend ray: a running cluster ('auto', 'ray://HOST:PORT'); "
+        "default: start a local Ray with --workers CPUs",
+    )
     i = dsub.add_parser("info", help="print a dataset's manifest summary")
     i.add_argument("root", type=Path, help="dataset folder")
     e = dsub.add_parser("export-affordancenet", help="write a split as a 3D AffordanceNet pickle")
@@ -207,6 +222,8 @@ def run_dataset(args: argparse.Namespace) -> str:
             n_points=args.points,
             n_views=args.n_views,
             workers=args.workers,
+            backend=args.backend,
+            address=args.address,
         )
         res = build(cfg)
         return (

@@ -35,6 +35,7 @@ from affsim.benchmarks import references as shared
 from affsim.benchmarks.references import CHECKPOINTS, trained_categories
 from affsim.benchmarks.results import update_section
 from affsim.io import write_json, write_text
+from affsim.ray_backend import BACKENDS, check_backend, ray_session
 
 # -v1: an episode whose asked region the view hides is redrawn, as the oracle benchmark draws
 ENV_IDS = ("affsim/Touch-v1", "affsim/Grasp-v1")
@@ -85,10 +86,7 @@ class TasksConfig:
     def __post_init__(self) -> None:
         if not isinstance(self.episodes, int) or self.episodes < 1:
             raise ValueError(f"episodes must be a positive integer, got {self.episodes!r}")
-        if not isinstance(self.workers, int) or self.workers < 1:
-            raise ValueError(f"workers must be a positive integer, got {self.workers!r}")
-        if self.backend not in ("local", "ray"):
-            raise ValueError(f"backend must be 'local' or 'ray', got {self.backend!r}")
+        check_backend(self.backend, self.address, self.workers)
         if self.split == "all" and not self.objects:
             raise ValueError("split 'all' needs objects (a library); procedural splits are train/val/test")
 
@@ -204,7 +202,6 @@ def _evaluate_rows(cfg: TasksConfig, rows: dict, categories: dict, out: Path) ->
 
 def run(cfg: TasksConfig) -> dict:
     from affsim import vocab
-    from affsim.envs.eval_config import EvalConfig
 
     categories = env_categories(cfg)
     unknown = sorted({c for cs in categories.values() for c in cs if not vocab.is_known_category(c)})
@@ -216,9 +213,7 @@ def run(cfg: TasksConfig) -> dict:
     out = Path(cfg.out)
     session = contextlib.nullcontext()
     if cfg.backend == "ray":  # one Ray start-up for every evaluation of the suite
-        from affsim.envs.eval_ray import ray_session
-
-        session = ray_session(EvalConfig(backend="ray", workers=cfg.workers, address=cfg.address))
+        session = ray_session(cfg.workers, cfg.address)
     with session:
         result = _evaluate_rows(cfg, rows, categories, out)
     doc = {
@@ -328,7 +323,7 @@ def main(argv=None) -> None:
         default=TasksConfig.workers,
         help="vector-env workers per evaluation (the same records for any number)",
     )
-    p.add_argument("--backend", choices=("local", "ray"), default="local", help="where episodes run")
+    p.add_argument("--backend", choices=BACKENDS, default="local", help="where episodes run")
     p.add_argument("--address", default=None, help="--backend ray: a running cluster (auto, ray://...)")
     p.add_argument("--no-results", action="store_true", help="do not write benchmarks/RESULTS.md")
     a = p.parse_args(argv)

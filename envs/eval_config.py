@@ -16,10 +16,9 @@ from typing import Any
 
 from affsim.envs.policies import POLICIES
 from affsim.plugins import predictor_label, spec_name
+from affsim.ray_backend import BACKENDS, check_backend
 
 __all__ = ["BACKENDS", "EvalConfig", "default_instruction_split", "safe_name"]
-
-BACKENDS = ("local", "ray")
 
 
 @dataclass(frozen=True)
@@ -65,12 +64,7 @@ class EvalConfig:
             raise ValueError(f"policy must be one of {POLICIES}, got {self.policy!r}")
         if self.episodes <= 0:
             raise ValueError(f"episodes must be positive, got {self.episodes}")
-        if self.workers < 1:
-            raise ValueError(f"workers must be >= 1, got {self.workers}")
-        if self.backend not in BACKENDS:
-            raise ValueError(f"backend must be one of {BACKENDS}, got {self.backend!r}")
-        if self.address is not None and self.backend != "ray":
-            raise ValueError(f"--address {self.address!r} needs --backend ray")
+        check_backend(self.backend, self.address, self.workers)
         if self.seed < 0:
             raise ValueError(f"seed must be non-negative, got {self.seed}")
         if (self.policy == "predictor") != (self.predictor is not None):

@@ -15,72 +15,19 @@ in seed order, so the JSONL log and ``--resume`` work as they do locally.
 
 from __future__ import annotations
 
-import contextlib
 import math
-import os
 import uuid
-from collections.abc import Iterator
 from typing import Any
 
 import gymnasium as gym
 
 from affsim.envs.eval_config import EvalConfig
+from affsim.ray_backend import ray_session
 
-__all__ = ["ray_episodes", "ray_session", "run_chunk"]
-
-# No network at run time: Ray's usage-stats report stays off unless the user asks for it.
-os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+__all__ = ["ray_episodes", "run_chunk"]
 
 # The env and policy of this (worker) process, by the run they belong to.
 _WORKER_STATE: dict[str, tuple[gym.Env, Any]] = {}
-
-
-def _import_ray():
-    try:
-        import ray
-    except ImportError as err:
-        raise RuntimeError(
-            "--backend ray needs Ray: pip install -e '.[ray]' (scripts/setup.sh installs it), "
-            "or use --backend local"
-        ) from err
-    return ray
-
-
-def _init(ray, cfg: EvalConfig) -> bool:
-    """Start (or join) Ray; True when this call started it (and should shut it down)."""
-    if ray.is_initialized():
-        return False
-    try:
-        if cfg.address is None:
-            ray.init(
-                num_cpus=cfg.workers,
-                include_dashboard=False,
-                log_to_driver=False,
-                # MuJoCo reads MUJOCO_GL once: the workers render headless as this process does
-                runtime_env={"env_vars": {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}},
-            )
-        else:
-            ray.init(address=cfg.address, log_to_driver=False)
-    except Exception as err:  # Ray raises several types for "no cluster there"
-        where = "a local Ray" if cfg.address is None else f"the Ray cluster at {cfg.address!r}"
-        raise RuntimeError(
-            f"--backend ray could not start or reach {where} ({type(err).__name__}: {err}); "
-            "start one with `ray start --head` and pass --address auto, or use --backend local"
-        ) from err
-    return True
-
-
-@contextlib.contextmanager
-def ray_session(cfg: EvalConfig) -> Iterator[Any]:
-    """Ray, started (or joined) for the block and shut down after it if this
-    started it: several evaluations (a task suite) then share one start-up."""
-    ray = _import_ray()
-    started = _init(ray, cfg)
-    try:
-        yield ray
-    finally:
-        if started:
-            ray.shutdown()
 
 
 def _payload(cfg: EvalConfig, kwargs: dict) -> dict[str, Any]:
@@ -142,7 +89,7 @@ def ray_episodes(cfg: EvalConfig, kwargs: dict, bar, start: int, chunk: int | No
             tasks per worker (small enough to balance, large enough that a
             task's start-up is small beside its episodes).
     """
-    with ray_session(cfg) as ray:
+    with ray_session(cfg.workers, cfg.address) as ray:
         left = cfg.episodes - start
         size = chunk or max(1, math.ceil(left / (4 * cfg.workers)))
         task = ray.remote(num_cpus=1, max_retries=cfg.worker_retries)(run_chunk)

@@ -35,9 +35,16 @@ from tqdm import tqdm
 import affsim
 from affsim import vocab
 from affsim.dataset.shapes import make_record
-from affsim.dataset.shard import ShardError, file_sha256, read_shard, write_shard
+from affsim.dataset.shard import (
+    ShardError,
+    file_sha256,
+    read_shard,
+    write_shard,
+    write_shard_bytes,
+)
 from affsim.io import remove_stale_temporaries, write_json
 from affsim.objects import make_object
+from affsim.ray_backend import check_backend
 from affsim.vocab import SPLITS
 
 log = logging.getLogger(__name__)
@@ -58,7 +65,9 @@ class BuildConfig:
     n_views: int = 4  # partial views per shape
     shard_size: int = 16  # shapes per shard file
     split_fractions: tuple[float, float, float] = (0.7, 0.1, 0.2)  # train, val, test
-    workers: int = 1  # processes building shards in parallel
+    workers: int = 1  # processes (local) or Ray CPUs (a Ray this starts) building shards
+    backend: str = "local"  # "local" (processes on this machine) or "ray"
+    address: str | None = None  # ray: a running cluster ("auto", "ray://..."); None: start one
 
     def __post_init__(self) -> None:
         object.__setattr__(
@@ -68,6 +77,7 @@ class BuildConfig:
         bad = [v for v in self.views if v not in VIEWS]
         if bad or not self.views:
             raise ValueError(f"views must be a non-empty subset of {VIEWS}, got {self.views}")
+        check_backend(self.backend, self.address, self.workers)
         for name in ("shapes_per_category", "n_points", "n_views", "shard_size", "workers"):
             value = getattr(self, name)
             if not isinstance(value, int) or value <= 0:
@@ -85,7 +95,8 @@ class BuildConfig:
         """The settings that determine the content (not where or how fast)."""
         d = asdict(self)
         d.pop("out")
-        d.pop("workers")
+        for how in ("workers", "backend", "address"):
+            d.pop(how)
         d["categories"] = list(self.categories)
         d["views"] = list(self.views)
         d["split_fractions"] = list(self.split_fractions)
@@ -155,8 +166,8 @@ def plan(cfg: BuildConfig) -> list[ShardSpec]:
     return specs
 
 
-def build_shard(cfg: BuildConfig, spec: ShardSpec) -> dict:
-    """Build one shard's arrays and write them atomically; return its summary."""
+def shard_arrays(cfg: BuildConfig, spec: ShardSpec) -> dict[str, np.ndarray]:
+    """One shard's arrays: a pure function of the settings and the spec."""
     records, ids, seeds, part_names, part_affs = [], [], [], [], []
     for i in spec.indices:
         seed = object_seed(cfg.seed, spec.category, i)
@@ -193,8 +204,19 @@ def build_shard(cfg: BuildConfig, spec: ShardSpec) -> dict:
         ]
     for name in fields:
         arrays[name] = np.stack([getattr(r, name) for r in records])
-    digest = write_shard(Path(cfg.out) / spec.relpath, arrays)
-    return _manifest_entry(spec, ids, digest)
+    return arrays
+
+
+def build_shard(cfg: BuildConfig, spec: ShardSpec) -> dict:
+    """Build one shard's arrays and write them atomically; return its summary."""
+    digest = write_shard(Path(cfg.out) / spec.relpath, shard_arrays(cfg, spec))
+    return _manifest_entry(spec, _expected_ids(cfg, spec), digest)
+
+
+def save_encoded_shard(cfg: BuildConfig, spec: ShardSpec, data: bytes) -> dict:
+    """Write a shard encoded elsewhere (a Ray worker) atomically; return its summary."""
+    digest = write_shard_bytes(Path(cfg.out) / spec.relpath, data)
+    return _manifest_entry(spec, _expected_ids(cfg, spec), digest)
 
 
 def _build_shard_star(args: tuple[BuildConfig, ShardSpec]) -> dict:
@@ -334,7 +356,14 @@ def build(cfg: BuildConfig, *, progress: bool = True) -> BuildResult:
         desc="dataset",
         disable=not progress,
     )
-    if cfg.workers > 1 and len(todo) > 1:
+    if cfg.backend == "ray" and todo:
+        from affsim.dataset.build_ray import build_on_ray
+
+        # shards come back as bytes and are written here, as each one finishes
+        for spec, data in build_on_ray(cfg, todo):
+            summaries.append(save_encoded_shard(cfg, spec, data))
+            bar.update(len(spec.indices))
+    elif cfg.workers > 1 and len(todo) > 1:
         ctx = multiprocessing.get_context("spawn")
         with ctx.Pool(cfg.workers) as pool:
             for summary in pool.imap_unordered(_build_shard_star, [(cfg, s) for s in todo]):

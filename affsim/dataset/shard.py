@@ -11,6 +11,7 @@ that names the file.
 from __future__ import annotations
 
 import hashlib
+import io
 import zipfile
 from collections.abc import Sequence
 from pathlib import Path
@@ -40,12 +41,26 @@ def file_sha256(path: str | Path) -> str:
     return h.hexdigest()
 
 
-def write_shard(path: str | Path, arrays: dict[str, np.ndarray]) -> str:
-    """Write one shard's arrays as a compressed npz, atomically; return its sha256."""
+def encode_shard(arrays: dict[str, np.ndarray]) -> bytes:
+    """One shard's arrays as the bytes of a compressed npz (what a remote worker returns)."""
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    return buf.getvalue()
+
+
+def write_shard_bytes(path: str | Path, data: bytes) -> str:
+    """Write an encoded shard atomically; return its sha256."""
     with atomic_path(path) as tmp:
-        with open(tmp, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
-        return file_sha256(tmp)
+        tmp.write_bytes(data)
+    return hashlib.sha256(data).hexdigest()
+
+
+def write_shard(path: str | Path, arrays: dict[str, np.ndarray]) -> str:
+    """Write one shard's arrays as a compressed npz, atomically; return its sha256.
+
+    The bytes are those of :func:`encode_shard` (an npz written to a file or to
+    memory is the same), so a shard built remotely equals one built here."""
+    return write_shard_bytes(path, encode_shard(arrays))
 
 
 def read_shard(

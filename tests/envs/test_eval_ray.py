@@ -104,5 +104,5 @@ def test_no_cluster_and_no_ray_are_clear_errors(tmp_path: Path, monkeypatch) -> 
     monkeypatch.setitem(sys.modules, "ray", None)
     with pytest.raises(RuntimeError, match=r"pip install -e '\.\[ray\]'"):
         run(_cfg(tmp_path, "none", backend="ray", overwrite=True))
-    with pytest.raises(ValueError, match="--address 'auto' needs --backend ray"):
+    with pytest.raises(ValueError, match=r"--address 'auto' is for --backend ray"):
         EvalConfig(address="auto")

@@ -1,0 +1,92 @@
+"""Ray as an optional backend: start or join it with a clear error, and one session per job.
+
+Every ``--backend ray`` job (``affsim eval-policy``, the task suite, the
+oracle benchmark, ``affsim dataset build``) goes through :func:`ray_session`:
+
+- ``address=None`` starts a local Ray with ``workers`` CPUs (no dashboard),
+  whose workers render headless as this process does;
+- ``"auto"`` joins the cluster that ``ray start --head`` started on this
+  machine; ``"ray://host:10001"`` connects through Ray Client.
+
+A session already open in this process (a task suite's evaluations, a test's
+fixture) is reused and left open.  Ray is imported only here and only when a
+job asks for it, so the local backend never needs it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from collections.abc import Iterator
+from typing import Any
+
+__all__ = ["BACKENDS", "check_backend", "import_ray", "ray_session"]
+
+BACKENDS = ("local", "ray")
+
+# No network at run time: Ray's usage-stats report stays off unless the user asks for it.
+os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+
+
+def check_backend(backend: str, address: str | None, workers: int) -> None:
+    """Raise ValueError naming the fix when a backend's settings do not fit together."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    if address is not None and backend != "ray":
+        raise ValueError(f"--address {address!r} is for --backend ray; add --backend ray or drop it")
+    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
+        raise ValueError(f"workers must be a positive integer, got {workers!r}")
+
+
+def import_ray():
+    """The ``ray`` module, or a RuntimeError that says how to install it."""
+    try:
+        import ray
+    except ImportError as err:
+        raise RuntimeError(
+            "--backend ray needs Ray: pip install -e '.[ray]' (scripts/setup.sh installs it), "
+            "or use --backend local"
+        ) from err
+    return ray
+
+
+def _init(ray, workers: int, address: str | None) -> bool:
+    """Start (or join) Ray; True when this call started it (and should shut it down)."""
+    if ray.is_initialized():
+        return False
+    try:
+        if address is None:
+            ray.init(
+                num_cpus=workers,
+                include_dashboard=False,
+                log_to_driver=False,
+                # MuJoCo reads MUJOCO_GL once: the workers render headless as this process does
+                runtime_env={"env_vars": {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}},
+            )
+        else:
+            ray.init(address=address, log_to_driver=False)
+    except Exception as err:  # Ray raises several types for "no cluster there"
+        where = "a local Ray" if address is None else f"the Ray cluster at {address!r}"
+        raise RuntimeError(
+            f"--backend ray could not start or reach {where} ({type(err).__name__}: {err}); "
+            "start one with `ray start --head` and pass --address auto, or use --backend local"
+        ) from err
+    return True
+
+
+@contextlib.contextmanager
+def ray_session(workers: int, address: str | None = None) -> Iterator[Any]:
+    """Ray, started (or joined) for the block and shut down after it if this
+    started it: several jobs in one block share one start-up.
+
+    Args:
+        workers: CPUs of a local Ray this starts (ignored when joining one).
+        address: None (start a local Ray), ``"auto"`` or ``"ray://..."``.
+    """
+    ray = import_ray()
+    started = _init(ray, workers, address)
+    try:
+        yield ray
+    finally:
+        if started:
+            ray.shutdown()
