@@ -16,11 +16,14 @@ job asks for it, so the local backend never needs it.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
-__all__ = ["BACKENDS", "check_backend", "import_ray", "ray_session"]
+__all__ = ["BACKENDS", "TASK_RETRIES", "check_backend", "import_ray", "ray_map", "ray_session"]
+
+TASK_RETRIES = 3  # Ray reruns a task whose worker died this many times
 
 BACKENDS = ("local", "ray")
 
@@ -33,7 +36,9 @@ def check_backend(backend: str, address: str | None, workers: int) -> None:
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
     if address is not None and backend != "ray":
-        raise ValueError(f"--address {address!r} is for --backend ray; add --backend ray or drop it")
+        raise ValueError(
+            f"--address {address!r} is for --backend ray; add --backend ray or drop it"
+        )
     if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
 
@@ -90,3 +95,36 @@ def ray_session(workers: int, address: str | None = None) -> Iterator[Any]:
     finally:
         if started:
             ray.shutdown()
+
+
+def _run_chunk(fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
+    return [fn(x) for x in items]
+
+
+def ray_map(
+    fn: Callable[[Any], Any],
+    items: Sequence[Any],
+    *,
+    workers: int,
+    address: str | None = None,
+    chunk: int | None = None,
+) -> Iterator[Any]:
+    """Yield ``fn(x)`` for every item, in the items' order, computed by Ray tasks.
+
+    ``fn`` must be a module-level function of one picklable item (the workers
+    import it) and a pure function of it, so the results do not depend on
+    which worker ran what.  The items are cut into chunks of ``chunk``
+    (default: about four per worker), each one task, retried by Ray when its
+    worker dies.
+
+    Args:
+        workers: CPUs of a local Ray this starts (ignored when joining one).
+        address: None (start a local Ray), ``"auto"`` or ``"ray://..."``.
+    """
+    size = chunk or max(1, math.ceil(len(items) / (4 * workers)))
+    with ray_session(workers, address) as ray:
+        task = ray.remote(num_cpus=1, max_retries=TASK_RETRIES)(_run_chunk)
+        fn_ref = ray.put(fn)
+        refs = [task.remote(fn_ref, list(items[a : a + size])) for a in range(0, len(items), size)]
+        for ref in refs:  # in order; the later tasks run meanwhile
+            yield from ray.get(ref)

@@ -1,7 +1,7 @@
 """Oracle validation: ground-truth regions on partial-view clouds -> physical success.
 
-Run: ``python -m affsim.benchmarks.oracle [--grasp-seeds 50] [--touch-seeds 20] [--workers 2]``
-(or ``run(OracleConfig(...)) -> OracleResult`` from Python).
+Run: ``python -m affsim.benchmarks.oracle [--grasp-seeds 50] [--touch-seeds 20] [--workers 2]
+[--backend ray [--address auto]]`` (or ``run(OracleConfig(...)) -> OracleResult`` from Python).
 
 For each episode an object is placed at a random pose on the table, observed
 by the point-cloud sensor (3 cameras in the upper hemisphere: a partial view),
@@ -14,7 +14,8 @@ planner, and the best plan is executed once by the physics:
   (bar: >= 95% for every (category, affordance) pair).
 
 Episodes are pure functions of (category, affordance, seed), so the tables
-are reproducible; they run in worker processes in parallel.  A draw whose
+are reproducible and the same whether they run in local worker processes or
+as Ray tasks (``--backend ray``, tested).  A draw whose
 asked region is not visible at all (a closed appliance asked "contain") is
 replaced by another object of the same seed; the "redrawn" column counts
 those episodes.  Clouds have 4096 points (see ``CAMERAS``).
@@ -38,6 +39,7 @@ from affsim.envs.config import GRASP_PAIRS, EnvConfig
 from affsim.envs.episodes import place_and_observe, region_points
 from affsim.io import write_json
 from affsim.objects import make_object
+from affsim.ray_backend import BACKENDS, check_backend, ray_map
 from affsim.sim.planner import plan_grasps, plan_touch
 from affsim.sim.primitives import grasp, touch
 from affsim.sim.scene import Scene
@@ -190,13 +192,16 @@ class OracleConfig:
 
     grasp_seeds: int = 50  # episodes per grasp (category, affordance); 0 with tasks="touch"
     touch_seeds: int = 20  # episodes per touch (category, affordance); 0 with tasks="grasp"
-    workers: int = 2  # worker processes
+    workers: int = 2  # worker processes, or the CPUs of a local Ray this starts
     categories: tuple[str, ...] = ()  # () = every category
     out: Path | None = None  # the records' JSON (None: reports/oracle[-TASK].json)
     # "both", or one task alone (its own RESULTS section: oracle-grasp / oracle-touch)
     tasks: str = "both"
+    backend: str = "local"  # "local" (processes) or "ray" (chunks of episodes as Ray tasks)
+    address: str | None = None  # ray: a running cluster ("auto", "ray://..."); None: start one
 
     def __post_init__(self) -> None:
+        check_backend(self.backend, self.address, self.workers)
         if self.tasks not in TASKS:
             raise ValueError(f"tasks must be one of {TASKS}, got {self.tasks!r}")
         if self.grasp_seeds < 0 or self.touch_seeds < 0 or self.workers < 1:
@@ -228,6 +233,10 @@ class OracleConfig:
             )
         if self.categories:
             cmd += f" --categories {','.join(self.categories)}"
+        if self.backend != "local":
+            cmd += f" --backend {self.backend}"
+        if self.address:
+            cmd += f" --address {self.address}"
         return cmd
 
     @property
@@ -258,19 +267,18 @@ class OracleResult:
 
 
 def run(cfg: OracleConfig, *, progress: bool = True) -> OracleResult:
-    """Run every episode of ``cfg`` in worker processes; write the records to ``cfg.out``."""
+    """Run every episode of ``cfg`` in worker processes or Ray tasks; write the records to ``cfg.out``."""
     cats = cfg.categories or vocab.CATEGORIES
     eps = episodes(cfg.grasp_seeds, cfg.touch_seeds, cats)
-    ctx = multiprocessing.get_context("spawn")
-    with ctx.Pool(cfg.workers) as pool:
+    bar = {"total": len(eps), "desc": "oracle episodes", "disable": not progress}
+    if cfg.backend == "ray":
         records = list(
-            tqdm(
-                pool.imap(run_episode, eps, chunksize=4),
-                total=len(eps),
-                desc="oracle episodes",
-                disable=not progress,
-            )
+            tqdm(ray_map(run_episode, eps, workers=cfg.workers, address=cfg.address), **bar)
         )
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        with ctx.Pool(cfg.workers) as pool:
+            records = list(tqdm(pool.imap(run_episode, eps, chunksize=4), **bar))
     write_json(cfg.out, records)
     g_md, g_ok = _table(records, "grasp", GRASP_BAR, by_affordance=False)
     t_md, t_ok = _table(records, "touch", TOUCH_BAR, by_affordance=True)
@@ -312,6 +320,10 @@ def main(argv: list[str] | None = None) -> None:
         default="both",
         help="one task alone writes its own RESULTS section (oracle-grasp / oracle-touch)",
     )
+    p.add_argument("--backend", choices=BACKENDS, default="local", help="where episodes run")
+    p.add_argument(
+        "--address", default=None, help="--backend ray: a running cluster (auto, ray://...)"
+    )
     a = p.parse_args(argv)
     cfg = OracleConfig(
         grasp_seeds=a.grasp_seeds,
@@ -320,6 +332,8 @@ def main(argv: list[str] | None = None) -> None:
         categories=tuple(c for c in a.categories.split(",") if c),
         out=a.out,
         tasks=a.tasks,
+        backend=a.backend,
+        address=a.address,
     )
     result = run(cfg)
     print(result.body)

@@ -16,11 +16,9 @@ from collections.abc import Iterator
 
 from affsim.dataset.build import BuildConfig, ShardSpec, shard_arrays
 from affsim.dataset.shard import encode_shard
-from affsim.ray_backend import ray_session
+from affsim.ray_backend import TASK_RETRIES, ray_session
 
-__all__ = ["TASK_RETRIES", "build_on_ray", "encoded_shard"]
-
-TASK_RETRIES = 3  # Ray reruns a shard whose worker died this many times
+__all__ = ["build_on_ray", "encoded_shard"]
 
 
 def encoded_shard(cfg: BuildConfig, spec: ShardSpec) -> bytes:
