@@ -1,49 +1,109 @@
-"""eval-policy throughput: the local backend against Ray with 1 and 2 workers.
+"""eval-policy throughput: the local backend against Ray with 1 and 2 workers, on one node and two.
 
-Run: ``python -m affsim.benchmarks.ray_scaling [--episodes 40]``.
+Run: ``python -m affsim.benchmarks.ray_scaling [--episodes 120]``.
 
 Oracle policy, default kwargs, test split, the same seeds in every mode:
-``local`` (one process), ``ray 1`` and ``ray 2`` (``--backend ray --workers
-N``: a local Ray started by the run).  Episodes per second are
-``affsim eval-policy``'s own figure (the run's whole loop, Ray's start-up and
-the workers' first env included, as a user sees it).  The records of every
-mode are compared.
+
+- ``local``: one process;
+- ``ray 1`` and ``ray 2`` (cold): ``--backend ray --workers N`` as a user
+  runs it, a local Ray started by the run (its start-up included);
+- ``ray 1 warm`` and ``ray 2 warm``: the same evaluation in a Ray session
+  that is already open (a task suite's second evaluation, a cluster that is
+  up), after a one-episode warm-up of the workers; each evaluation still
+  builds its env and policy in the workers;
+- ``2 nodes warm``: two Ray nodes of one CPU each on this machine (Ray's
+  ``cluster_utils.Cluster``: a head and a second raylet, as ``ray start
+  --head`` and ``ray start --address`` would start them), joined by address.
+
+Episodes per second are ``affsim eval-policy``'s own figure (the run's whole
+loop).  The records of every mode are compared.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 from affsim.benchmarks.results import update_section
 from affsim.envs.evaluate import EvalConfig, run
 
 ENV_IDS = ("affsim/Touch-v1", "affsim/Grasp-v1")
-MODES = (("local", "local", 1), ("ray 1", "ray", 1), ("ray 2", "ray", 2))
+# name -> (backend, workers, layout): layout None = the run starts its own Ray
+MODES = {
+    "local": ("local", 1, None),
+    "ray 1": ("ray", 1, None),
+    "ray 2": ("ray", 2, None),
+    "ray 1 warm": ("ray", 1, "1 node"),
+    "ray 2 warm": ("ray", 2, "1 node"),
+    "2 nodes warm": ("ray", 2, "2 nodes"),
+}
+
+
+@contextlib.contextmanager
+def _layout(layout: str | None, workers: int) -> Iterator[str | None]:
+    """An open Ray for the mode (None: none, the evaluation starts its own);
+    yields the address to join (None: the session already open here)."""
+    if layout is None:
+        yield None
+        return
+    import ray
+    from ray.cluster_utils import Cluster
+
+    if layout == "1 node":
+        ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        try:
+            yield None
+        finally:
+            ray.shutdown()
+        return
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
+    try:
+        for _ in range(workers - 1):
+            cluster.add_node(num_cpus=1)
+        cluster.wait_for_nodes()
+        yield cluster.address
+    finally:
+        ray.shutdown()
+        cluster.shutdown()
+
+
+def _evaluate(env_id: str, episodes: int, out: Path, env_kwargs: dict | None, mode: dict):
+    return run(
+        EvalConfig(
+            env=env_id,
+            policy="oracle",
+            episodes=episodes,
+            progress=False,
+            overwrite=True,
+            env_kwargs=dict(env_kwargs or {}),
+            out=str(out),
+            **mode,
+        )
+    )
 
 
 def measure(
-    env_id: str, episodes: int, out: Path, env_kwargs: dict | None = None
+    env_id: str,
+    episodes: int,
+    out: Path,
+    env_kwargs: dict | None = None,
+    modes: tuple[str, ...] = tuple(MODES),
 ) -> tuple[dict[str, float], bool]:
     """Episodes/s per mode and whether every mode gave the same records
     (``env_kwargs``: tests' smaller clouds; the CLI keeps the defaults)."""
     rates, records = {}, []
-    for name, backend, workers in MODES:
-        r = run(
-            EvalConfig(
-                env=env_id,
-                policy="oracle",
-                episodes=episodes,
-                backend=backend,
-                workers=workers,
-                progress=False,
-                overwrite=True,
-                env_kwargs=dict(env_kwargs or {}),
-                out=str(out / f"{env_id.split('/')[-1]}_{name.replace(' ', '')}.json"),
-            )
-        )
+    for name in modes:
+        backend, workers, layout = MODES[name]
+        with _layout(layout, workers) as address:
+            mode = {"backend": backend, "workers": workers, "address": address}
+            if layout is not None:  # the workers' processes start and import affsim
+                _evaluate(env_id, workers, out / "warmup.json", env_kwargs, mode)
+            tag = f"{env_id.split('/')[-1]}_{name.replace(' ', '')}.json"
+            r = _evaluate(env_id, episodes, out / tag, env_kwargs, mode)
         rates[name] = float(r.summary["episodes_per_second"])
         records.append(r.records)
         print(f"{env_id} {name}: {rates[name]:.2f} episodes/s", flush=True)
@@ -51,26 +111,40 @@ def measure(
 
 
 def report(episodes: int, rows: dict, load: float) -> str:
+    names = list(next(iter(rows.values()))[0])
+    ratios = [
+        ("ray 1 / local", "ray 1", "local"),
+        ("ray 2 / ray 1", "ray 2", "ray 1"),
+        ("ray 1 warm / local", "ray 1 warm", "local"),
+        ("ray 2 warm / ray 1 warm", "ray 2 warm", "ray 1 warm"),
+        ("2 nodes / ray 1 warm", "2 nodes warm", "ray 1 warm"),
+    ]
+    ratios = [r for r in ratios if r[1] in names and r[2] in names]
     lines = [
-        "| env | local (episodes/s) | ray 1 | ray 2 | ray 1 / local | ray 2 / ray 1 | same records |",
-        "|---|---:|---:|---:|---:|---:|---|",
+        "| env | "
+        + " | ".join(names)
+        + " | "
+        + " | ".join(r[0] for r in ratios)
+        + " | same records |",
+        "|---|" + "---:|" * (len(names) + len(ratios)) + "---|",
     ]
     for env_id, (rates, same) in rows.items():
-        lines.append(
-            f"| {env_id} | {rates['local']:.2f} | {rates['ray 1']:.2f} | {rates['ray 2']:.2f} | "
-            f"{rates['ray 1'] / rates['local']:.2f}x | {rates['ray 2'] / rates['ray 1']:.2f}x | "
-            f"{'yes' if same else 'NO'} |"
-        )
+        cells = [f"{rates[n]:.2f}" for n in names]
+        cells += [f"{rates[a] / rates[b]:.2f}x" for _, a, b in ratios]
+        lines.append(f"| {env_id} | " + " | ".join(cells) + f" | {'yes' if same else 'NO'} |")
     return (
         f"Oracle policy, default kwargs, test split, {episodes} episodes per mode (seeds "
-        f"0..{episodes - 1}); episodes/s as eval-policy reports it (Ray's start-up included); "
-        f"load average at the start {load:.2f} ({os.cpu_count()} cores).\n\n" + "\n".join(lines)
+        f"0..{episodes - 1}); episodes/s as eval-policy reports it.  Cold modes start their "
+        "own Ray (start-up included); warm modes run in a Ray that is already up, after a "
+        "one-episode warm-up; *2 nodes* is a head and a second raylet of one CPU each on this "
+        f"machine.  Load average at the start {load:.2f} ({os.cpu_count()} cores).\n\n"
+        + "\n".join(lines)
     )
 
 
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--episodes", type=int, default=40, help="episodes per env and mode")
+    p.add_argument("--episodes", type=int, default=120, help="episodes per env and mode")
     p.add_argument("--no-results", action="store_true", help="do not touch RESULTS.md")
     a = p.parse_args(argv)
     if a.episodes < 1:

@@ -1,4 +1,5 @@
-"""benchmarks.ray_scaling: the three modes give the same records, and the table says so."""
+"""benchmarks.ray_scaling: local, a Ray it starts and a two-node Ray cluster on this
+machine give the same records, and the table says so."""
 
 from __future__ import annotations
 
@@ -14,7 +15,9 @@ SMALL = {"categories": ["Mug"], "n_points": 512, "n_cameras": 1}
 @pytest.mark.slow
 @pytest.mark.subprocess
 def test_local_and_ray_modes_agree(tmp_path) -> None:
-    rates, same = measure("affsim/Touch-v1", 3, tmp_path, SMALL)
-    assert same and set(rates) == {"local", "ray 1", "ray 2"} and min(rates.values()) > 0
+    modes = ("local", "ray 1", "2 nodes warm")
+    rates, same = measure("affsim/Touch-v1", 3, tmp_path, SMALL, modes=modes)
+    assert same and tuple(rates) == modes and min(rates.values()) > 0
     body = report(3, {"affsim/Touch-v1": (rates, same)}, load=0.0)
+    assert "| ray 1 / local |" in body and "2 nodes / ray 1 warm" not in body
     assert "| affsim/Touch-v1 |" in body and body.rstrip().endswith("| yes |")
