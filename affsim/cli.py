@@ -15,7 +15,7 @@ from pathlib import Path
 
 from affsim import vocab
 from affsim.library_cli import add_import_parser, add_objects_library_args
-from affsim.ray_backend import BACKENDS
+from affsim.ray_backend import BACKENDS, RayUnavailable
 
 
 @dataclass(frozen=True)
@@ -269,6 +269,7 @@ USER_ERRORS = (
     NotADirectoryError,
     IsADirectoryError,
     PermissionError,
+    RayUnavailable,  # --backend ray without Ray or a cluster: the message names the fix
 )
 
 

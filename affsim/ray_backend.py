@@ -21,7 +21,15 @@ import os
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
-__all__ = ["BACKENDS", "TASK_RETRIES", "check_backend", "import_ray", "ray_map", "ray_session"]
+__all__ = [
+    "BACKENDS",
+    "TASK_RETRIES",
+    "RayUnavailable",
+    "check_backend",
+    "import_ray",
+    "ray_map",
+    "ray_session",
+]
 
 TASK_RETRIES = 3  # Ray reruns a task whose worker died this many times
 
@@ -29,6 +37,10 @@ BACKENDS = ("local", "ray")
 
 # No network at run time: Ray's usage-stats report stays off unless the user asks for it.
 os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+
+
+class RayUnavailable(RuntimeError):
+    """Ray is not installed, or could not start or be reached; the message says how to fix it."""
 
 
 def check_backend(backend: str, address: str | None, workers: int) -> None:
@@ -48,7 +60,7 @@ def import_ray():
     try:
         import ray
     except ImportError as err:
-        raise RuntimeError(
+        raise RayUnavailable(
             "--backend ray needs Ray: pip install -e '.[ray]' (scripts/setup.sh installs it), "
             "or use --backend local"
         ) from err
@@ -72,7 +84,7 @@ def _init(ray, workers: int, address: str | None) -> bool:
             ray.init(address=address, log_to_driver=False)
     except Exception as err:  # Ray raises several types for "no cluster there"
         where = "a local Ray" if address is None else f"the Ray cluster at {address!r}"
-        raise RuntimeError(
+        raise RayUnavailable(
             f"--backend ray could not start or reach {where} ({type(err).__name__}: {err}); "
             "start one with `ray start --head` and pass --address auto, or use --backend local"
         ) from err

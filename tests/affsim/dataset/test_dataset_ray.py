@@ -105,6 +105,15 @@ def test_an_interrupted_ray_build_resumes_through_the_cli(
     assert _files(out) == local
 
 
+def test_no_cluster_is_a_one_line_error_of_the_cli(tmp_path: Path, monkeypatch, capsys) -> None:
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    argv = ["dataset", "build", "--out", str(tmp_path / "d"), "--backend", "ray"]
+    assert cli_main([*argv, "--address", "auto", "--categories", "Mug"]) == 2
+    err = capsys.readouterr().err
+    assert "error: --backend ray could not start or reach the Ray cluster at 'auto'" in err
+    assert "ray start --head" in err and not list((tmp_path / "d").rglob("*.npz"))
+
+
 def test_backend_settings_are_checked() -> None:
     with pytest.raises(ValueError, match="backend must be one of"):
         _cfg(Path("x"), backend="dask")
