@@ -39,6 +39,21 @@ class Dying:
         return np.stack([self.predict(p, q) for p, q in zip(points, instructions)])
 '''
 
+# A predictor that writes its process id to a file each time one is built.
+COUNTED = '''
+import os
+import numpy as np
+
+class Counted:
+    def __init__(self, log):
+        with open(log, "a") as fh:
+            fh.write(f"{os.getpid()}\\n")
+    def predict(self, points, instruction):
+        return np.asarray(points, np.float32)[:, 2] * 0 + 1.0
+    def predict_batch(self, points, instructions):
+        return np.stack([self.predict(p, q) for p, q in zip(points, instructions)])
+'''
+
 
 def _cfg(tmp_path: Path, name: str, **kw) -> EvalConfig:
     base = {"env": "affsim/Touch-v1", "episodes": 5, "env_kwargs": SMALL, "progress": False}
@@ -85,6 +100,21 @@ def test_chunking_resume_and_a_dead_worker_change_no_record(tmp_path: Path) -> N
         marker = {"predictor_kwargs": {"marker": str(tmp_path / "died")}}
         died = run(_cfg(tmp_path, "dying-ray", backend="ray", workers=2, **spec, **marker))
         assert (tmp_path / "died").exists() and died.records == local.records
+        # the model is built once per worker process, not once per episode or task
+        (tmp_path / "counted.py").write_text(COUNTED)
+        log = tmp_path / "built.txt"
+        counted = _cfg(
+            tmp_path,
+            "counted",
+            backend="ray",
+            workers=2,
+            episodes=6,
+            predictor=f"{tmp_path / 'counted.py'}:Counted",
+            predictor_kwargs={"log": str(log)},
+        )
+        eval_ray.ray_episodes(counted, counted.make_kwargs(), _Collect(), 0, chunk=1)
+        pids = log.read_text().split()
+        assert 1 <= len(pids) <= 2 and len(set(pids)) == len(pids), pids
     finally:
         ray.shutdown()
 
