@@ -16,7 +16,9 @@ Oracle policy, default kwargs, test split, the same seeds in every mode:
   --head`` and ``ray start --address`` would start them), joined by address.
 
 Episodes per second are ``affsim eval-policy``'s own figure (the run's whole
-loop).  The records of every mode are compared.
+loop).  The records of every mode are compared.  Beside them, ``affsim
+dataset build`` in one process, in a local pool of 2 and on a Ray of 2 CPUs
+that the build starts (shapes per second, the folders' bytes compared).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from affsim.benchmarks.results import update_section
+from affsim.dataset.build import BuildConfig, build
 from affsim.envs.evaluate import EvalConfig, run
 
 ENV_IDS = ("affsim/Touch-v1", "affsim/Grasp-v1")
@@ -110,6 +113,50 @@ def measure(
     return rates, all(rec == records[0] for rec in records)
 
 
+DATASET_MODES = (("1 process", "local", 1), ("pool of 2", "local", 2), ("ray 2", "ray", 2))
+
+
+def _tree(root: Path) -> dict[str, bytes]:
+    return {
+        str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()
+    }
+
+
+def dataset_rates(
+    shapes_per_category: int, out: Path, categories: tuple[str, ...] | None = None
+) -> tuple[dict[str, float], bool]:
+    """Shapes/s of ``affsim dataset build`` per mode, and whether the folders are
+    byte-identical (``categories``: tests' few; the CLI builds all 23)."""
+    rates, trees = {}, []
+    for name, backend, workers in DATASET_MODES:
+        cfg = BuildConfig(
+            out=str(out / name.replace(" ", "")),
+            shapes_per_category=shapes_per_category,
+            **({"categories": categories} if categories else {}),
+            backend=backend,
+            workers=workers,
+        )
+        res = build(cfg, progress=False)
+        rates[name] = sum(res.manifest["shapes_per_split"].values()) / res.seconds
+        trees.append(_tree(Path(cfg.out)))
+        print(f"dataset {name}: {rates[name]:.2f} shapes/s", flush=True)
+    return rates, all(t == trees[0] for t in trees)
+
+
+def dataset_report(shapes_per_category: int, rates: dict[str, float], same: bool) -> str:
+    names = [m[0] for m in DATASET_MODES]
+    return (
+        f"`affsim dataset build`, default settings, {shapes_per_category} shape(s) per category "
+        "(all 23), shapes per second over the whole build (a Ray's start-up included):\n\n"
+        "| " + " | ".join(names) + " | pool / 1 | ray 2 / 1 | same bytes |\n"
+        "|" + "---:|" * (len(names) + 2) + "---|\n"
+        "| "
+        + " | ".join(f"{rates[n]:.2f}" for n in names)
+        + f" | {rates['pool of 2'] / rates['1 process']:.2f}x"
+        + f" | {rates['ray 2'] / rates['1 process']:.2f}x | {'yes' if same else 'NO'} |"
+    )
+
+
 def report(episodes: int, rows: dict, load: float) -> str:
     names = list(next(iter(rows.values()))[0])
     ratios = [
@@ -145,6 +192,9 @@ def report(episodes: int, rows: dict, load: float) -> str:
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--episodes", type=int, default=120, help="episodes per env and mode")
+    p.add_argument(
+        "--dataset-shapes", type=int, default=2, help="shapes per category of the build (0: skip)"
+    )
     p.add_argument("--no-results", action="store_true", help="do not touch RESULTS.md")
     a = p.parse_args(argv)
     if a.episodes < 1:
@@ -152,10 +202,16 @@ def main(argv: list[str] | None = None) -> None:
     load = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         rows = {e: measure(e, a.episodes, Path(tmp)) for e in ENV_IDS}
+        dataset = dataset_rates(a.dataset_shapes, Path(tmp)) if a.dataset_shapes else None
     body = report(a.episodes, rows, load)
+    if dataset is not None:
+        body += "\n\n" + dataset_report(a.dataset_shapes, *dataset)
     print(body)
     if not a.no_results:
-        command = f"python -m affsim.benchmarks.ray_scaling --episodes {a.episodes}"
+        command = (
+            f"python -m affsim.benchmarks.ray_scaling --episodes {a.episodes} "
+            f"--dataset-shapes {a.dataset_shapes}"
+        )
         update_section("ray-scaling", "Ray backend: eval-policy throughput", command, body)
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from affsim.benchmarks.ray_scaling import measure, report
+from affsim.benchmarks.ray_scaling import dataset_rates, dataset_report, measure, report
 
 pytest.importorskip("ray")
 
@@ -21,3 +21,12 @@ def test_local_and_ray_modes_agree(tmp_path) -> None:
     body = report(3, {"affsim/Touch-v1": (rates, same)}, load=0.0)
     assert "| ray 1 / local |" in body and "2 nodes / ray 1 warm" not in body
     assert "| affsim/Touch-v1 |" in body and body.rstrip().endswith("| yes |")
+
+
+@pytest.mark.slow
+@pytest.mark.subprocess
+def test_dataset_modes_build_the_same_bytes(tmp_path) -> None:
+    rates, same = dataset_rates(3, tmp_path, categories=("Mug", "Knife"))
+    assert same and set(rates) == {"1 process", "pool of 2", "ray 2"} and min(rates.values()) > 0
+    table = dataset_report(3, rates, same)
+    assert table.rstrip().endswith("| yes |") and "ray 2 / 1" in table
