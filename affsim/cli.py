@@ -326,7 +326,9 @@ def _dispatch(args: argparse.Namespace) -> int:
             )
         run(GalleryConfig(out=args.out, seed=args.seed))
     elif getattr(args, "handler", None) is not None:  # an entry-point subcommand
-        print(args.handler(args))
+        said = args.handler(args)
+        if said:  # "" says nothing (the ranks > 0 of a torchrun training)
+            print(said)
     return 0
 
 

@@ -78,8 +78,26 @@ def dense_label_loss(logits: torch.Tensor, labels: torch.Tensor) -> torch.Tensor
     Returns:
         Scalar.
     """
+    bce, dice, present = dense_label_parts(logits, labels)
+    return bce + dice / present.clamp(min=1)
+
+
+def dense_label_parts(
+    logits: torch.Tensor, labels: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """The parts of :func:`dense_label_loss` over different normalisers.
+
+    A distributed step (:mod:`affsim.model.train_dist`) weighs each rank's
+    part by its share of the normaliser: the BCE is a mean over clouds (all
+    of the same N and L), the Dice a mean over the labels present in a cloud,
+    whose count differs between shards.
+
+    Returns:
+        The BCE (scalar), the sum of the present labels' Dice losses (scalar)
+        and the number of present labels (scalar, long).
+    """
     bce = F.binary_cross_entropy_with_logits(logits, labels)
     p = logits.sigmoid()
     present = labels.sum(1) > 0  # (C, L)
     dice = 1 - (2 * (p * labels).sum(1) + 1) / (p.sum(1) + labels.sum(1) + 1)
-    return bce + (dice * present).sum() / present.sum().clamp(min=1)
+    return bce, (dice * present).sum(), present.sum()

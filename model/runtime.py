@@ -26,7 +26,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from affsim.model.data import Batch
-from affsim.model.losses import MaskLoss, dense_label_loss, mask_loss
+from affsim.model.losses import MaskLoss, dense_label_loss, dense_label_parts, mask_loss
 
 TEXT_KINDS = ("rops", "openad", "closed_set")  # kinds prompted by sentence embeddings
 
@@ -40,6 +40,20 @@ class LossWeights:
     affordance: float = 0.0  # weight of the <AFF> affordance classifier (adllm; 0: off)
     dense: float = 0.0  # weight of the segmenter's dense label head (rops, adllm; 0: off)
     mask_kind: MaskLoss = "bce+dice"  # "bce+dice", "bce" (BCE only) or "dice" (Dice only)
+
+
+@dataclass(frozen=True, eq=False)
+class LossTerm:
+    """One term of a batch's loss: a mean over ``count`` units.
+
+    The units are what the term averages over: items, clouds, or the labels
+    present in the clouds (the dense Dice).  A distributed step weighs each
+    rank's term by its share of the global count (:mod:`affsim.model.train_dist`).
+    """
+
+    name: str  # the logged term it belongs to ("dense" has two parts when split)
+    value: torch.Tensor  # scalar
+    count: float | torch.Tensor  # units of the mean (a scalar tensor for present labels)
 
 
 class ModelRuntime:
@@ -69,6 +83,24 @@ class ModelRuntime:
             affordance_weights: (18,) unbalanced factors, or None (the ablation
                 without them; ROPS items never use them).
         """
+        terms = {t.name: t.value for t in self.loss_terms(batch, affordance_weights, w)}
+        total = sum(terms.values())
+        return total, {k: float(v.detach()) for k, v in terms.items()}
+
+    def loss_terms(
+        self,
+        batch: Batch,
+        affordance_weights: torch.Tensor | None,
+        w: LossWeights,
+        split: bool = False,
+    ) -> list[LossTerm]:
+        """The weighted terms of :meth:`losses`, each with the count it averages over.
+
+        Args:
+            split: give the dense label loss as its two parts (BCE over
+                clouds, Dice over present labels), both named "dense"; without
+                it the dense term is one (whose count is that of its BCE).
+        """
         x = batch.points
         # Several items of one cloud: the point networks see each cloud once.
         first = batch.first_of_clouds() if batch.cloud is not None else None
@@ -78,6 +110,7 @@ class ModelRuntime:
         if affordance_weights is not None and self.kind != "rops":
             sample_w = affordance_weights.to(x)[batch.affordance]
         terms: dict[str, torch.Tensor] = {}
+        n_items, n_clouds = len(batch), clouds.shape[0]
         dense = None
         if self.kind == "adllm":
             out = self.model(clouds, batch.texts, cloud=batch.cloud)
@@ -101,10 +134,18 @@ class ModelRuntime:
         else:
             logits = self.model(clouds, self._text(batch.texts, x), batch.cloud)
         terms["mask"] = w.mask * mask_loss(logits, batch.mask, sample_w, w.mask_kind)
+        # Every term so far is a mean over items (the answer is one token
+        # sequence for every question, so its cross-entropy too).
+        out = [LossTerm(k, v, n_items) for k, v in terms.items()]
         if w.dense > 0 and dense is not None:
-            terms["dense"] = w.dense * dense_label_loss(dense.float(), cloud_labels)
-        total = sum(terms.values())
-        return total, {k: float(v.detach()) for k, v in terms.items()}
+            if split:
+                bce, dice, present = dense_label_parts(dense.float(), cloud_labels)
+                out.append(LossTerm("dense", w.dense * bce, n_clouds))
+                out.append(LossTerm("dense", w.dense * dice / present.clamp(min=1), present))
+            else:
+                loss = w.dense * dense_label_loss(dense.float(), cloud_labels)
+                out.append(LossTerm("dense", loss, n_clouds))
+        return out
 
     def dense_loss(self, points: torch.Tensor, labels: torch.Tensor) -> torch.Tensor:
         """The dense label loss of clouds that no question is asked of.
@@ -113,10 +154,22 @@ class ModelRuntime:
             points: (C, N, 3) normalised clouds.
             labels: (C, N, 18) in [0, 1].
         """
+        return dense_label_loss(self._dense_logits(points).float(), labels)
+
+    def dense_loss_terms(self, points: torch.Tensor, labels: torch.Tensor) -> list[LossTerm]:
+        """:meth:`dense_loss` as its two parts (see :meth:`loss_terms`'s ``split``),
+        unweighted and named "dense_extra"."""
+        bce, dice, present = dense_label_parts(self._dense_logits(points).float(), labels)
+        return [
+            LossTerm("dense_extra", bce, points.shape[0]),
+            LossTerm("dense_extra", dice / present.clamp(min=1), present),
+        ]
+
+    def _dense_logits(self, points: torch.Tensor) -> torch.Tensor:
         segmenter = getattr(self.model, "segmenter", None)
         if self.kind not in ("rops", "adllm") or segmenter is None:
             raise ValueError(f"a {self.kind} model has no dense label head")
-        return dense_label_loss(segmenter.dense_logits(points).float(), labels)
+        return segmenter.dense_logits(points)
 
     @torch.no_grad()
     def scores_and_dense(

@@ -22,6 +22,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import os
 import shutil
 import time
 from dataclasses import MISSING, dataclass, fields
@@ -38,6 +39,7 @@ from affsim.model.data import count_region_points, evenly_spaced, unbalanced_fac
 from affsim.model.runtime import LossWeights
 from affsim.model.train_batches import dense_batch, training_batch, training_datasets
 from affsim.model.train_config import TrainConfig
+from affsim.model.train_dist import Dist, DistStep, shard_batch, shard_clouds, start
 from affsim.model.train_setup import (
     build_runtime,
     model_config,
@@ -68,6 +70,9 @@ METRICS = "metrics.jsonl"
 # Fields that may differ between a run and its resumption.
 # "out": a run folder that was moved (or copied) resumes where it now is.
 RESUMABLE_CHANGES = ("steps", "eval_every", "save_every", "log_every", "device", "threads", "out")
+# Rank r > 0 of a distributed run draws its dropout from its own stream (rank 0
+# from the one-process stream): far enough apart that no two (step, rank) meet.
+_RANK_SEED_STRIDE = 1 << 40
 
 
 @dataclass(frozen=True)
@@ -151,21 +156,34 @@ def run_train(
 ) -> TrainResult:
     """Train (or resume) the run ``cfg`` describes; returns its checkpoint.
 
+    Under ``torchrun`` (``WORLD_SIZE`` > 1) every process runs this, each
+    on its share of every step's batch (:mod:`affsim.model.train_dist`).
+
     Args:
         stop_after: save and return after this many steps in total (an
             interruption on purpose: a later call resumes to ``cfg.steps``).
             Changing ``cfg.steps`` on resume is allowed but changes the
             cosine schedule of the remaining steps.
     """
-    from affsim.model.plots import plot_metrics
-
     t0 = time.perf_counter()
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
-    device = torch.device(cfg.device)
+    dist = start(cfg)
+    try:
+        return _run(cfg, dist, progress, stop_after, t0)
+    finally:
+        dist.close()
+
+
+def _run(
+    cfg: TrainConfig, dist: Dist, progress: bool, stop_after: int | None, t0: float
+) -> TrainResult:
+    from affsim.model.plots import plot_metrics
+
+    device = dist.device(cfg)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
-    _guard_run_folder(out, out / CHECKPOINT)  # before the slow set-up
+    dist.on_rank0(_guard_run_folder, out, out / CHECKPOINT)  # before the slow set-up
     train, val = training_datasets(cfg)
     runtime = build_runtime(cfg, device)
     weights = None
@@ -201,6 +219,12 @@ def run_train(
         start, last_metrics = info.step, info.metrics
     log_path = out / METRICS
     log = _read_log(log_path, start)
+    step_loss = None
+    if dist.active:
+        step_loss = DistStep(dist, runtime, weights, loss_w, cfg.dense_weight)
+        before = next((r.get("world_size", 1) for r in reversed(log) if "loss" in r), None)
+        if dist.rank == 0 and before not in (None, dist.world):
+            logger.info("resuming a run of %s processes with %s", before, dist.world)
     val_idx = evenly_spaced(len(val), cfg.val_items)
     # Training wall time across resumptions (validation and saving included),
     # logged with every row so a run's cost can be read off its log.
@@ -225,7 +249,7 @@ def run_train(
         range(start, cfg.steps),
         initial=start,
         total=cfg.steps,
-        disable=not progress,
+        disable=not progress or dist.rank > 0,
         desc=f"train {cfg.kind}",
     )
     running: dict[str, list[float]] = {}
@@ -237,43 +261,58 @@ def run_train(
             epoch, batch = step * cfg.dense_clouds // len(groups), None
         else:
             epoch, batch = training_batch(cfg, train, groups, step, augment)
+            if dist.active:  # every rank builds the whole batch: the same draws
+                batch = shard_batch(batch, dist.rank, dist.world)
             batch = batch.to(device)
         runtime.model.train()
-        torch.manual_seed(cfg.seed * 1_000_003 + step)
-        if cfg.dense_only:
-            loss, terms = torch.zeros(()), {}
+        torch.manual_seed(cfg.seed * 1_000_003 + step + dist.rank * _RANK_SEED_STRIDE)
+        if step_loss is not None:
+            dense = None
+            if cfg.dense_clouds:
+                points, labels = dense_batch(cfg, train, groups, step, augment)
+                points, labels = shard_clouds(points, labels, dist.rank, dist.world)
+                dense = (points.to(device), labels.to(device))
+            loss, shown = step_loss(batch, dense)
         else:
-            loss, terms = runtime.losses(batch, weights, loss_w)
-        if cfg.dense_clouds:
-            points, labels = dense_batch(cfg, train, groups, step, augment)
-            extra = cfg.dense_weight * runtime.dense_loss(points.to(device), labels.to(device))
-            loss = loss + extra
-            terms["dense_extra"] = float(extra.detach())
+            if cfg.dense_only:
+                loss, terms = torch.zeros(()), {}
+            else:
+                loss, terms = runtime.losses(batch, weights, loss_w)
+            if cfg.dense_clouds:
+                points, labels = dense_batch(cfg, train, groups, step, augment)
+                extra = cfg.dense_weight * runtime.dense_loss(points.to(device), labels.to(device))
+                loss = loss + extra
+                terms["dense_extra"] = float(extra.detach())
+            shown = {"loss": float(loss.detach()), **terms}
         opt.zero_grad(set_to_none=True)
         loss.backward()
         grad_norm = float(torch.nn.utils.clip_grad_norm_(params, cfg.grad_clip))
         opt.step()
         sched.step()
-        for k, v in {"loss": float(loss.detach()), **terms, "grad_norm": grad_norm}.items():
+        for k, v in {**shown, "grad_norm": grad_norm}.items():
             running.setdefault(k, []).append(v)
         done = step + 1
         if done % cfg.log_every == 0 or done == cfg.steps:
             row = {"step": done, "epoch": epoch, "lr": sched.get_last_lr()[0]}
+            if dist.active:
+                row["world_size"] = dist.world
             row["wall_s"] = wall_before + time.perf_counter() - t_loop
             row.update({k: float(np.mean(v)) for k, v in running.items()})
             running.clear()
             log.append(row)
             bar.set_postfix(loss=f"{row['loss']:.3f}")
         if (cfg.eval_every and done % cfg.eval_every == 0) or done == cfg.steps:
-            last_metrics = validate(runtime, val, val_idx, cfg.batch_size, device, cfg.points)
+            last_metrics = dist.on_rank0(
+                validate, runtime, val, val_idx, cfg.batch_size, device, cfg.points
+            )
             log.append({"step": done, **last_metrics})
         if done % cfg.save_every == 0 or done == cfg.steps or done == stop_after:
-            save(done)
+            dist.on_rank0(save, done)
         if done == stop_after:
             bar.close()
             return TrainResult(ckpt, done, last_metrics, time.perf_counter() - t0)
-    if start >= cfg.steps and not (ckpt / "config.json").exists():
-        save(start)
+    if start >= cfg.steps:
+        dist.on_rank0(lambda: None if (ckpt / "config.json").exists() else save(start))
     return TrainResult(ckpt, max(start, cfg.steps), last_metrics, time.perf_counter() - t0)
 
 
@@ -299,6 +338,8 @@ def config_from_args(args) -> TrainConfig:
 def main_from_args(args) -> str:
     """Run ``affsim train`` and describe the result."""
     result = run_train(config_from_args(args))
+    if int(os.environ.get("RANK", "0")) > 0:  # under torchrun rank 0 alone reports
+        return ""
     shown = ", ".join(f"{k} {v:.4f}" for k, v in result.metrics.items())
     return (
         f"trained to step {result.step} in {result.seconds:.0f} s; checkpoint {result.checkpoint}"
