@@ -113,7 +113,13 @@ def measure(
     return rates, all(rec == records[0] for rec in records)
 
 
-DATASET_MODES = (("1 process", "local", 1), ("pool of 2", "local", 2), ("ray 2", "ray", 2))
+# (name, backend, workers, layout): as MODES
+DATASET_MODES = (
+    ("1 process", "local", 1, None),
+    ("pool of 2", "local", 2, None),
+    ("ray 2", "ray", 2, None),
+    ("ray 2 warm", "ray", 2, "1 node"),
+)
 
 
 def _tree(root: Path) -> dict[str, bytes]:
@@ -128,7 +134,7 @@ def dataset_rates(
     """Shapes/s of ``affsim dataset build`` per mode, and whether the folders are
     byte-identical (``categories``: tests' few; the CLI builds all 23)."""
     rates, trees = {}, []
-    for name, backend, workers in DATASET_MODES:
+    for name, backend, workers, layout in DATASET_MODES:
         cfg = BuildConfig(
             out=str(out / name.replace(" ", "")),
             shapes_per_category=shapes_per_category,
@@ -136,7 +142,8 @@ def dataset_rates(
             backend=backend,
             workers=workers,
         )
-        res = build(cfg, progress=False)
+        with _layout(layout, workers):
+            res = build(cfg, progress=False)
         rates[name] = sum(res.manifest["shapes_per_split"].values()) / res.seconds
         trees.append(_tree(Path(cfg.out)))
         print(f"dataset {name}: {rates[name]:.2f} shapes/s", flush=True)
@@ -147,7 +154,8 @@ def dataset_report(shapes_per_category: int, rates: dict[str, float], same: bool
     names = [m[0] for m in DATASET_MODES]
     return (
         f"`affsim dataset build`, default settings, {shapes_per_category} shape(s) per category "
-        "(all 23), shapes per second over the whole build (a Ray's start-up included):\n\n"
+        "(all 23), shapes per second over the whole build (*ray 2*: the build starts Ray, its "
+        "start-up included; *ray 2 warm*: a Ray already up):\n\n"
         "| " + " | ".join(names) + " | pool / 1 | ray 2 / 1 | same bytes |\n"
         "|" + "---:|" * (len(names) + 2) + "---|\n"
         "| "

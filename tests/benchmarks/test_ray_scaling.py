@@ -27,6 +27,10 @@ def test_local_and_ray_modes_agree(tmp_path) -> None:
 @pytest.mark.subprocess
 def test_dataset_modes_build_the_same_bytes(tmp_path) -> None:
     rates, same = dataset_rates(3, tmp_path, categories=("Mug", "Knife"))
-    assert same and set(rates) == {"1 process", "pool of 2", "ray 2"} and min(rates.values()) > 0
+    assert (
+        same
+        and set(rates) == {"1 process", "pool of 2", "ray 2", "ray 2 warm"}
+        and min(rates.values()) > 0
+    )
     table = dataset_report(3, rates, same)
     assert table.rstrip().endswith("| yes |") and "ray 2 / 1" in table
