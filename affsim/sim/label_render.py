@@ -179,12 +179,14 @@ def _metric_depth(buffer: np.ndarray, model: mujoco.MjModel) -> np.ndarray:
 
 def _geom_ids(rgb: np.ndarray, scene: mujoco.MjvScene) -> np.ndarray:
     """Segment colours (H, W, 3) -> model geom ids (H, W) int32, -1 for background and non-geoms."""
-    segid = rgb[..., 0].astype(np.int64) | (rgb[..., 1].astype(np.int64) << 8)
-    segid |= rgb[..., 2].astype(np.int64) << 16
+    # 24-bit colours fit int32 (half the memory traffic of int64: the same values)
+    segid = rgb[..., 0].astype(np.int32) | (rgb[..., 1].astype(np.int32) << 8)
+    segid |= rgb[..., 2].astype(np.int32) << 16
     n = scene.ngeom
-    lookup = np.full(n + 1, -1, dtype=np.int32)  # colour 0 is the background
+    # colour 0 is the background; every colour past the scene's geoms (index n + 1) is none
+    lookup = np.full(n + 2, -1, dtype=np.int32)
     geom_type = int(mujoco.mjtObj.mjOBJ_GEOM)
     for g in scene.geoms[:n]:
         if g.segid != -1 and g.objtype == geom_type:
             lookup[g.segid + 1] = g.objid
-    return np.where(segid <= n, lookup[np.minimum(segid, n)], -1).astype(np.int32)
+    return lookup[np.minimum(segid, n + 1, out=segid)]

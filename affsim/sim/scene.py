@@ -136,6 +136,9 @@ class Scene:
         cfg: the SceneConfig.
         model, data: MuJoCo model (shared, cached) and this scene's data.
         geom_part: (ngeom,) part id of each object geom (collision or visual), -1 elsewhere.
+        seen_part: (ngeom + 1,) the part a sensor sees at a pixel of geom id
+            ``g``, at index ``g + 1``: the part of a visual geom, -1 for every
+            other geom and (index 0) for no geom.
         object_joint, hand_joint: ``data.joint`` views of the object's and the
             hand's free joints (``qpos`` (7,): position, then quaternion w x y z;
             ``qvel`` (6,)).
@@ -177,6 +180,7 @@ class Scene:
                 self.visual_geom[g] = True
             elif name.startswith(f"{OBJECT}/"):
                 self.geom_part[g] = part_index[name.split("/")[1]]
+        self.seen_part = np.concatenate([[-1], np.where(self.visual_geom, self.geom_part, -1)])
         self.gripper_geoms = np.array(
             [g for g in range(m.ngeom) if m.geom(g).name.startswith("gripper/")], dtype=np.int64
         )

@@ -99,6 +99,7 @@ class PointCloudSensor:
     def __init__(self, cfg: CameraConfig = CameraConfig()) -> None:
         self.cfg = cfg
         self._renderer = LabelRenderer(cfg.height, cfg.width)
+        self._rays: tuple | None = None  # (shape, x per column, y per row) of _pixel_rays
 
     def __getstate__(self) -> dict:
         return {"cfg": self.cfg}
@@ -153,15 +154,24 @@ class PointCloudSensor:
         depth, geom = self._renderer.render(m, d, cid)
         return depth, geom
 
+    def _pixel_rays(self, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+        """x / depth of each column (W,) and y / depth of each row (H,) of this camera."""
+        if self._rays is None or self._rays[0] != shape:
+            h, w = shape
+            f = (h / 2) / np.tan(np.deg2rad(self.cfg.fovy) / 2)
+            u, v = np.arange(w), np.arange(h)
+            self._rays = (shape, (u + 0.5 - w / 2) / f, -(v + 0.5 - h / 2) / f)
+        return self._rays[1], self._rays[2]
+
     def _backproject(
         self, scene: Scene, cam: int, depth: np.ndarray, pix: np.ndarray
     ) -> np.ndarray:
-        h, w = depth.shape
-        f = (h / 2) / np.tan(np.deg2rad(self.cfg.fovy) / 2)
         v, u = pix
         z = depth[v, u]
-        x = (u + 0.5 - w / 2) / f * z
-        y = -(v + 0.5 - h / 2) / f * z
+        # per column and row, the same arithmetic as per pixel: the same values
+        x_of, y_of = self._pixel_rays(depth.shape)
+        x = x_of[u] * z
+        y = y_of[v] * z
         p_cam = np.stack([x, y, -z], axis=1)
         cid = int(scene.cameras[cam])
         rot = scene.data.cam_xmat[cid].reshape(3, 3)
@@ -174,8 +184,8 @@ class PointCloudSensor:
         pts, parts, seen_from = [], [], []
         for k, pos in enumerate(positions):
             depth, geom = self.render_view(scene, k, pos, centre)
-            part = np.where(geom >= 0, scene.geom_part[np.maximum(geom, 0)], -1)
-            mask = (part >= 0) & scene.visual_geom[np.maximum(geom, 0)]
+            part = scene.seen_part[geom + 1]  # one lookup: -1 off the object's visual geoms
+            mask = part >= 0
             if cfg.dropout > 0:
                 mask &= rng.random(mask.shape) >= cfg.dropout
             pix = np.nonzero(mask)
