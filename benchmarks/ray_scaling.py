@@ -201,26 +201,37 @@ def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--episodes", type=int, default=120, help="episodes per env and mode")
     p.add_argument(
+        "--envs",
+        default=",".join(ENV_IDS),
+        help="comma list of env ids (other than the default: a RESULTS section of their own)",
+    )
+    p.add_argument(
         "--dataset-shapes", type=int, default=2, help="shapes per category of the build (0: skip)"
     )
     p.add_argument("--no-results", action="store_true", help="do not touch RESULTS.md")
     a = p.parse_args(argv)
     if a.episodes < 1:
         p.error(f"--episodes must be >= 1, got {a.episodes}")
+    envs = tuple(e.strip() for e in a.envs.split(",") if e.strip())
+    if not envs:
+        p.error("--envs needs at least one env id")
     load = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
-        rows = {e: measure(e, a.episodes, Path(tmp)) for e in ENV_IDS}
+        rows = {e: measure(e, a.episodes, Path(tmp)) for e in envs}
         dataset = dataset_rates(a.dataset_shapes, Path(tmp)) if a.dataset_shapes else None
     body = report(a.episodes, rows, load)
     if dataset is not None:
         body += "\n\n" + dataset_report(a.dataset_shapes, *dataset)
     print(body)
     if not a.no_results:
-        command = (
-            f"python -m affsim.benchmarks.ray_scaling --episodes {a.episodes} "
-            f"--dataset-shapes {a.dataset_shapes}"
-        )
-        update_section("ray-scaling", "Ray backend: eval-policy throughput", command, body)
+        command = f"python -m affsim.benchmarks.ray_scaling --episodes {a.episodes}"
+        name, title = "ray-scaling", "Ray backend: eval-policy throughput"
+        if envs != ENV_IDS:
+            command += f" --envs {','.join(envs)}"
+            name += "-" + "-".join(e.split("/")[-1] for e in envs)
+            title += f" ({', '.join(envs)})"
+        command += f" --dataset-shapes {a.dataset_shapes}"
+        update_section(name, title, command, body)
 
 
 if __name__ == "__main__":
