@@ -37,6 +37,8 @@ BACKENDS = ("local", "ray")
 
 # No network at run time: Ray's usage-stats report stays off unless the user asks for it.
 os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+# Ray otherwise swaps builtins.print for its tqdm-safe one in this process for good.
+os.environ.setdefault("RAY_TQDM_PATCH_PRINT", "0")
 
 
 class RayUnavailable(RuntimeError):

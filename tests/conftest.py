@@ -138,6 +138,13 @@ def pytest_collection_modifyitems(config, items):
     items.sort(key=lambda it: (-slow[work_unit(it.nodeid)], rank[work_unit(it.nodeid)]))
 
 
+def pytest_sessionstart(session):
+    """One-off work of a fresh machine, done before any test is counted:
+    matplotlib's first import runs ``fc-list`` to build its font cache, which
+    would charge whichever test plots first with two processes."""
+    import matplotlib.font_manager  # noqa: F401
+
+
 _BEFORE: dict[str, Counter[str]] = {}
 
 

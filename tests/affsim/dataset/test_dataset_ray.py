@@ -3,6 +3,7 @@ worker killed mid-shard, across an interruption, and through the CLI."""
 
 from __future__ import annotations
 
+import builtins
 import os
 import signal
 import threading
@@ -44,7 +45,7 @@ def local(tmp_path_factory) -> dict[str, bytes]:
     return _files(out)
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture  # per test: test_no_cluster_... needs no Ray open in this process
 def session():
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     yield
@@ -79,6 +80,8 @@ def test_ray_build_is_byte_identical_even_when_a_worker_dies(
     got = _files(tmp_path / "ray")
     assert sorted(got) == sorted(local)
     assert got == local  # shards and manifest, byte for byte
+    # Ray leaves this process's print alone (it swaps in its own unless told not to)
+    assert builtins.print.__module__ == "builtins"
 
 
 def test_an_interrupted_ray_build_resumes_through_the_cli(
