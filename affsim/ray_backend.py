@@ -75,13 +75,10 @@ def _init(ray, workers: int, address: str | None) -> bool:
         return False
     try:
         if address is None:
-            ray.init(
-                num_cpus=workers,
-                include_dashboard=False,
-                log_to_driver=False,
-                # MuJoCo reads MUJOCO_GL once: the workers render headless as this process does
-                runtime_env={"env_vars": {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}},
-            )
+            # The workers inherit this process's environment (MUJOCO_GL: importing
+            # affsim set it), so they render as it does; a runtime_env saying so
+            # would cost its agent ~1.1 s before the first task.
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
         else:
             ray.init(address=address, log_to_driver=False)
     except Exception as err:  # Ray raises several types for "no cluster there"
