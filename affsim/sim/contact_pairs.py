@@ -14,11 +14,12 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from affsim.sim.normals import round_part_radius, sheet_edge
+from affsim.sim.normals import concave_face, round_part_radius, sheet_edge
 
-__all__ = ["TILTED_SHEET", "antipodal_pairs", "sheet_chords", "sheet_radius"]
+__all__ = ["GUESSED_WALL", "TILTED_SHEET", "antipodal_pairs", "sheet_chords", "sheet_radius"]
 
-TILTED_SHEET = 2  # pair kinds: 0 observed or round, 1 a sheet pinched square, 2 tilted
+TILTED_SHEET = 2  # pair kinds: 0 observed or round, 1 a sheet pinched square, 2 tilted,
+GUESSED_WALL = 3  # 3 a wall of a guessed thickness behind a face seen from one side
 
 
 def sheet_chords(normal: np.ndarray, tilt: float) -> np.ndarray:
@@ -70,7 +71,10 @@ def antipodal_pairs(p, n, seeds, in_region, cfg, max_distance, chunk=64):
     curving away behind it (:func:`affsim.sim.normals.round_part_radius`)
     puts the far contact at the circle's far side; failing that, a flat face
     near its visible edge (:func:`affsim.sim.normals.sheet_edge`) puts it
-    ``cfg.sheet_thickness`` behind.
+    ``cfg.sheet_thickness`` behind; failing that too (``cfg.wall_pairs``), a
+    face that curves toward its normal (:func:`affsim.sim.normals.concave_face`)
+    is taken for a wall ``cfg.wall_thickness`` thick (a bowl's wall below the
+    rim, seen inside but not outside).
 
     Args:
         p, n: (N, 3) points and unit outward normals.
@@ -84,8 +88,8 @@ def antipodal_pairs(p, n, seeds, in_region, cfg, max_distance, chunk=64):
         positions (M, 3), unit closing axes (M, 3) from the seed toward the
         partner, (M,) cosine of the larger friction angle (1 for a virtual
         partner, whose normal is unknown), and (M,) int8 kind (0 observed or
-        round, 1 a sheet pinched square, :data:`TILTED_SHEET` tilted); the
-        sheet pairs come last.
+        round, 1 a sheet pinched square, :data:`TILTED_SHEET` tilted,
+        :data:`GUESSED_WALL` a guessed wall); the sheet and wall pairs come last.
     """
     cos_f = np.cos(np.deg2rad(cfg.friction_deg))
     virtual_max = max_distance + cfg.max_pair_margin - cfg.virtual_margin
@@ -133,19 +137,25 @@ def antipodal_pairs(p, n, seeds, in_region, cfg, max_distance, chunk=64):
             )
             # Err wide: too narrow an opening drives the far finger into the unseen side.
             thickness = 2.0 * radius * cfg.virtual_inflation
-            chords, sheet = -n[si[r]][None], False
+            chords, pair_kind = -n[si[r]][None], 0
             if not np.isfinite(thickness) and cfg.sheet_pairs:
                 if edge_radius is None:
                     edge_radius = sheet_radius(p[in_region], cfg)
-                sheet = sheet_edge(d[r], n[si[r]], edge_radius, cfg.sheet_flatness)
-                if sheet:
+                if sheet_edge(d[r], n[si[r]], edge_radius, cfg.sheet_flatness):
                     thickness = max(cfg.sheet_thickness, cfg.min_pair_distance)
                     chords = sheet_chords(n[si[r]], np.deg2rad(cfg.sheet_tilt_deg))
+                    pair_kind = 1
+            if (
+                not np.isfinite(thickness)
+                and cfg.wall_pairs
+                and concave_face(d[r], n[si[r]], cfg.wall_radius, cfg.wall_sag)
+            ):
+                thickness, pair_kind = max(cfg.wall_thickness, cfg.min_pair_distance), GUESSED_WALL
             if cfg.min_pair_distance <= thickness <= virtual_max:
                 out_i.append(np.full(len(chords), si[r]))
                 out_j.append(np.full(len(chords), -1))
                 out_q.append(p[si[r]] + thickness * chords)
-                out_t.append(np.where(np.arange(len(chords)) > 0, TILTED_SHEET, int(sheet)))
+                out_t.append(np.where(np.arange(len(chords)) > 0, TILTED_SHEET, pair_kind))
     pi, qi, pos_q = np.concatenate(out_i), np.concatenate(out_j), np.concatenate(out_q)
     kind = np.concatenate(out_t).astype(np.int8)
     # Sheet pairs last: the pairs before them, and the approach phases drawn

@@ -93,7 +93,7 @@ def clearance(p, tcp, rot, boxes, width, spec, cap=np.inf, loc=None):
     return out
 
 
-def pad_scores(p, s, tcp, rot, width, spec, delta, threshold=0.5, loc=None):
+def pad_scores(p, s, tcp, rot, width, spec, delta, threshold=0.5, loc=None, margin=0.0):
     """What each finger will touch first: (K, 2) mean score (NaN where it
     touches nothing seen) and (K, 2) whether any of it scores below ``threshold``.
 
@@ -101,14 +101,17 @@ def pad_scores(p, s, tcp, rot, width, spec, delta, threshold=0.5, loc=None):
     out on its side, over its whole length (a bottle's lip above its neck, a
     mug's rim above its wall); behind the pad the finger is set back by
     ``spec.pad_thickness``, so a point there must lie that much farther out.
-    Those within ``delta`` of the farthest are its contacts.  ``loc``: the
+    Those within ``delta`` of the farthest are its contacts.  ``margin``: the
+    pad is taken to reach this much farther toward the palm (a scalar or (K,)) (what a coarse
+    convex piece or an unsampled edge just past it can add).  ``loc``: the
     cloud in each hand frame, (K, N, 3) float32, if the caller has it.
     """
     loc = hand_frame(p, tcp, rot) if loc is None else loc
     x, y, z = loc[..., 0], loc[..., 1], loc[..., 2]
     inside = (np.abs(x) <= spec.finger_width / 2) & (np.abs(y) < width[:, None] / 2)
     inside &= (z >= spec.palm_face_z) & (z <= spec.fingertip_z)
-    set_back = np.where(z < spec.pad_base_z, spec.pad_thickness, 0.0)
+    base = spec.pad_base_z - np.broadcast_to(np.asarray(margin, dtype=np.float32), (len(tcp),))
+    set_back = np.where(z < base[:, None], spec.pad_thickness, 0.0)
     out = np.full((len(tcp), 2), np.nan)
     off = np.zeros((len(tcp), 2), dtype=bool)
     for side, sign in enumerate((1.0, -1.0)):

@@ -349,3 +349,24 @@ def sheet_edge(
     angles = np.sort(np.arctan2(rel[flat] @ e2, rel[flat] @ e1))
     gaps = np.diff(angles, append=angles[0] + 2 * np.pi)
     return bool(gaps.max() >= np.deg2rad(160.0))
+
+
+def concave_face(
+    rel: np.ndarray, normal: np.ndarray, radius: float, min_sag: float, min_points: int = 12
+) -> bool:
+    """Whether a point lies on a surface that curves toward its normal (a
+    bowl's or a mug's inside): the surface points between ``radius / 2`` and
+    ``radius`` from it lie, in the median, at least ``min_sag`` out along the
+    normal.  A flat face, a solid's convex side or a box's face does not.
+
+    Args:
+        rel: (M, 3) surface points relative to the point.
+        normal: (3,) unit outward normal at the point.
+        radius, min_sag: lengths, metres.
+        min_points: fewer points in the ring say nothing.
+    """
+    dist2 = np.einsum("ij,ij->i", rel, rel)
+    ring = (dist2 <= radius * radius) & (dist2 >= 0.25 * radius * radius)
+    if ring.sum() < min_points:
+        return False
+    return bool(np.median(rel[ring] @ normal) >= min_sag)

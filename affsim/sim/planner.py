@@ -30,7 +30,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from affsim.checks import check_cloud
-from affsim.sim.contact_pairs import TILTED_SHEET, antipodal_pairs
+from affsim.sim.contact_pairs import GUESSED_WALL, TILTED_SHEET, antipodal_pairs
 from affsim.sim.grasp_pose import GraspPose, GripperSpec
 from affsim.sim.hand_geometry import (
     box_corners,
@@ -86,6 +86,15 @@ class GraspPlannerConfig:
     sheet_spacings: float = 5.0  # ... at least this many times the region's point spacing
     sheet_flatness: float = 0.002  # points this close to the face's plane are on it
     sheet_tilt_deg: float = 35.0  # where no square pinch fits, sheet chords tilt this far too
+    # A face with no partner, no round fit and no free edge that curves toward
+    # its normal (the ring wall_radius/2..wall_radius round it lies wall_sag out,
+    # in the median) is taken for a wall this thick: a bowl's wall deep below
+    # its rim is seen inside, not outside.  Those pinches are ranked only where
+    # nothing else is predicted to touch the region alone.
+    wall_pairs: bool = True
+    wall_thickness: float = 0.005
+    wall_radius: float = 0.02
+    wall_sag: float = 0.0003
     # Thinner pairs are noise or one surface; a mug's or bowl's 3 mm wall is not.
     min_pair_distance: float = 0.0025
     max_pair_margin: float = 0.005  # pair distance <= max_opening - this (a 7.4 cm bottle fits)
@@ -96,8 +105,10 @@ class GraspPlannerConfig:
     max_checks: int = 8192
     n_approaches: int = 8  # evenly spaced approach directions per pair, besides the special ones
     # TCP shifts along the approach; -0.01 puts the contacts 1 mm from the fingertips,
-    # which flat objects lying on the table (scissors, a knife) need.
-    depth_offsets: tuple[float, ...] = (0.0, -0.006, -0.01)
+    # which flat objects lying on the table (scissors, a knife) need; the positive
+    # ones put the pads below the contacts, off what is above them (a bowl's rim
+    # band over its wall).  Sheets take only the shifts back (see _rank_pairs).
+    depth_offsets: tuple[float, ...] = (0.0, -0.006, -0.01, 0.006, 0.01)
     approach_distance: float = 0.10  # palm box swept back this far: the path from the pre-grasp
     collision_margin: float = 0.001  # boxes are inflated by this against sensor noise
     # Every hand corner stays this far above the table.  Scissor rings are
@@ -109,6 +120,11 @@ class GraspPlannerConfig:
     k: int = 10  # candidates returned at most
     pool: int = 128  # collision-free poses (best first) ranked again on what the pads touch
     contact_depth: float = 0.003  # points this close to the outermost under a finger touch it
+    # On observed pairs the predicted pads reach this much farther toward the
+    # palm: a rim band's coarse convex piece, or its unsampled edge, just past
+    # them is touched by the pad's corner.  (On guessed pairs it cost hats 2 of
+    # 50 and gained nothing measured.)
+    pad_margin: float = 0.005
     nms_distance: float = 0.01  # returned candidates differ by this TCP distance ...
     nms_angle_deg: float = 20.0  # ... or this approach angle
     # Ranking weights; each term is in [0, 1] and quality is their weighted mean.
@@ -140,7 +156,8 @@ class GraspPlannerConfig:
         check_positive(self, "min_region_points", "n_samples", "line_radius", "min_pair_distance")
         check_positive(self, "max_checks", "n_approaches", "clearance_scale", "normal_k", "k")
         check_positive(self, "pool", "contact_depth", "sheet_thickness", "sheet_radius")
-        check_positive(self, "sheet_flatness", "border_scale")
+        check_positive(self, "sheet_flatness", "border_scale", "wall_thickness", "wall_radius")
+        check_positive(self, "wall_sag")
         if self.sheet_spacings < 0:
             raise ValueError(
                 f"sheet_spacings must be >= 0 (0: a fixed radius), got {self.sheet_spacings!r}"
@@ -151,11 +168,12 @@ class GraspPlannerConfig:
                 self.virtual_margin,
                 self.opening_margin,
                 self.approach_distance,
+                self.pad_margin,
             )
             < 0
         ):
             raise ValueError(
-                f"margins must be >= 0, got max_pair_margin={self.max_pair_margin!r}, virtual_margin={self.virtual_margin!r}, opening_margin={self.opening_margin!r}, approach_distance={self.approach_distance!r}"
+                f"margins must be >= 0, got max_pair_margin={self.max_pair_margin!r}, virtual_margin={self.virtual_margin!r}, opening_margin={self.opening_margin!r}, approach_distance={self.approach_distance!r}, pad_margin={self.pad_margin!r}"
             )
         if not self.depth_offsets:
             raise ValueError(f"depth_offsets must not be empty, got {self.depth_offsets!r}")
@@ -176,6 +194,8 @@ class GraspCandidate:
         terms: each ranking term in [0, 1] (see ``GRASP_TERMS``).
         region_fallback: True when the thresholded region had fewer than
             ``min_region_points`` points and the top-scoring points stood in.
+        predicted_pure: True when both fingers are predicted to touch region
+            points only (such candidates rank first).
     """
 
     pose: GraspPose
@@ -184,6 +204,7 @@ class GraspCandidate:
     contact_points: np.ndarray
     terms: dict[str, float]
     region_fallback: bool = False
+    predicted_pure: bool = False
 
     @property
     def virtual(self) -> bool:
@@ -262,14 +283,26 @@ def plan_grasps(
     seeds = np.sort(rng.choice(region, size=min(config.n_samples, len(region)), replace=False))
     max_distance = spec.max_opening - config.max_pair_margin
     *pairs, kind = antipodal_pairs(p, n, seeds, in_region, config, max_distance)
-    # Tilted pinches of a sheet are ranked only where nothing else fits.
+
+    def rank(sel):
+        picked = tuple(a[sel] for a in (*pairs, kind))
+        return _rank_pairs(p, s, n, vps, region, fallback, spec, table_z, rng, config, picked)
+
+    # Tilted pinches of a sheet are ranked only where nothing else fits, and
+    # guessed walls only where nothing else is predicted to touch the region
+    # alone (so the pairs before them, and their approach draws, stay as they are).
+    cands: list[GraspCandidate] = []
     for sel in (kind < TILTED_SHEET, kind == TILTED_SHEET):
         if sel.any():
-            picked = tuple(a[sel] for a in pairs)
-            cands = _rank_pairs(p, s, n, vps, region, fallback, spec, table_z, rng, config, picked)
+            cands = rank(sel)
             if cands:
-                return cands
-    return []
+                break
+    walls = kind == GUESSED_WALL
+    if walls.any() and not (cands and cands[0].predicted_pure):
+        guessed = rank(walls)
+        if guessed and (guessed[0].predicted_pure or not cands):
+            return guessed
+    return cands
 
 
 def _border_term(p, s, pi, qi, pair, config) -> np.ndarray:
@@ -289,9 +322,9 @@ def _rank_pairs(
     p, s, n, vps, region, fallback, spec, table_z, rng, config, pairs
 ) -> list[GraspCandidate]:
     """:func:`plan_grasps` from its contact ``pairs`` on
-    (:func:`~affsim.sim.contact_pairs.antipodal_pairs`' arrays but the kind):
+    (:func:`~affsim.sim.contact_pairs.antipodal_pairs`' arrays):
     poses, checks, ranking."""
-    pi, qi, pos_q, axis, cosines = pairs
+    pi, qi, pos_q, axis, cosines, kind = pairs
     virtual = qi < 0
     angle = np.arccos(np.clip(cosines, -1.0, 1.0))
     antipodal = np.clip(1.0 - angle / np.deg2rad(config.friction_deg), 0.0, 1.0)
@@ -312,7 +345,12 @@ def _rank_pairs(
     offsets = np.asarray(config.depth_offsets, dtype=float)
     pair = np.repeat(pair_a, len(offsets))
     rot = np.repeat(rot_a, len(offsets), axis=0)
-    tcp = mid[pair] + np.tile(offsets, len(pair_a))[:, None] * rot[:, :, 2]
+    shift = np.tile(offsets, len(pair_a))
+    # A sheet is pinched at its free edge: a TCP pushed deeper would put the
+    # pads past it (tried on hats: fewer held), so sheets keep the shifts back.
+    keep = (shift <= 0) | (kind[pair] == 0)
+    pair, rot, shift = pair[keep], rot[keep], shift[keep]
+    tcp = mid[pair] + shift[:, None] * rot[:, :, 2]
     width = np.minimum(dist[pair] + config.opening_margin, spec.max_opening)
 
     # The table check uses the true hand (no noise margin): its clearance is its own margin.
@@ -349,7 +387,16 @@ def _rank_pairs(
     # counts, and a side that touches nothing observed keeps its seed contact's score.
     loc = hand_frame(p, tcp, rot)
     pads, off = pad_scores(
-        p, s, tcp, rot, width, spec, config.contact_depth, config.threshold, loc=loc
+        p,
+        s,
+        tcp,
+        rot,
+        width,
+        spec,
+        config.contact_depth,
+        config.threshold,
+        loc=loc,
+        margin=np.where(qi[pair] >= 0, config.pad_margin, 0.0),
     )
     seed_region = terms["region"][:, None]
     terms["region"] = np.nanmin(np.where(np.isnan(pads), seed_region, pads), axis=1)
@@ -379,6 +426,7 @@ def _rank_pairs(
             contact_points=np.stack([p[pi[pair[c]]], pos_q[pair[c]]]),
             terms={t: float(terms[t][c]) for t in GRASP_TERMS},
             region_fallback=fallback,
+            predicted_pure=bool(pure[c]),
         )
         for c in chosen
     ]

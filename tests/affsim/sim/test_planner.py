@@ -296,6 +296,8 @@ def test_configs_quote_the_bad_value() -> None:
 def test_config_margins_and_pad_thickness_are_checked() -> None:
     with pytest.raises(ValueError, match="virtual_margin"):
         GraspPlannerConfig(virtual_margin=-0.01)
+    with pytest.raises(ValueError, match=r"pad_margin=-0\.001"):
+        GraspPlannerConfig(pad_margin=-0.001)
     with pytest.raises(ValueError, match="pad_thickness"):
         GripperSpec(pad_thickness=0.02)
 
@@ -330,5 +332,6 @@ def test_grasps_predicted_to_touch_only_the_region_come_first(mug) -> None:
     pure = [g.terms["region"] == 1.0 for g in grasps]
     assert any(pure) and not all(pure), pure  # both kinds are on offer
     assert pure == sorted(pure, reverse=True), pure
+    assert [g.predicted_pure for g in grasps] == pure  # the flag says so (0/1 scores)
     by_quality = [g.terms["region"] == 1.0 for g in sorted(grasps, key=lambda g: -g.quality)]
     assert by_quality != sorted(by_quality, reverse=True)  # quality alone would mix them
