@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import statistics
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -111,6 +112,76 @@ def measure(
         records.append(r.records)
         print(f"{env_id} {name}: {rates[name]:.2f} episodes/s", flush=True)
     return rates, all(rec == records[0] for rec in records)
+
+
+def overhead(
+    env_id: str, episodes: int, rounds: int, out: Path, env_kwargs: dict | None = None
+) -> tuple[list[tuple[float, float]], bool]:
+    """Local against one warm Ray worker, interleaved: ``rounds`` rounds of
+    ``episodes`` episodes each (round r: seeds r * episodes onward), local
+    first in even rounds and Ray first in odd ones, so that a drift of this
+    shared machine's speed falls on both.  Returns (local, ray) episodes/s
+    per round and whether every round's records agree."""
+    import ray
+
+    pairs, same = [], True
+    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+    try:
+        warm = {"backend": "ray", "workers": 1, "address": None}
+        _evaluate(env_id, 1, out / "warmup.json", env_kwargs, warm)
+        for r in range(rounds):
+            got = {}
+            for name in ("local", "ray") if r % 2 == 0 else ("ray", "local"):
+                mode = warm if name == "ray" else {"backend": "local", "workers": 1}
+                res = run(
+                    EvalConfig(
+                        env=env_id,
+                        policy="oracle",
+                        episodes=episodes,
+                        seed=r * episodes,
+                        progress=False,
+                        overwrite=True,
+                        env_kwargs=dict(env_kwargs or {}),
+                        out=str(out / f"overhead_{name}.json"),
+                        **mode,
+                    )
+                )
+                got[name] = res
+            same &= got["local"].records == got["ray"].records
+            pairs.append(
+                tuple(float(got[m].summary["episodes_per_second"]) for m in ("local", "ray"))
+            )
+            print(
+                f"{env_id} round {r}: local {pairs[-1][0]:.2f}, ray {pairs[-1][1]:.2f}", flush=True
+            )
+    finally:
+        ray.shutdown()
+    return pairs, same
+
+
+def overhead_report(episodes: int, rows: dict, load: float) -> str:
+    lines = [
+        "| env | rounds | local (episodes/s, per round) | warm Ray, 1 worker | ray / local per round "
+        "| median | same records |",
+        "|---|---:|---|---|---|---:|---|",
+    ]
+    for env_id, (pairs, same) in rows.items():
+        median = statistics.median(b / a for a, b in pairs)
+        lines.append(
+            f"| {env_id} | {len(pairs)} | {', '.join(f'{a:.2f}' for a, _ in pairs)} | "
+            f"{', '.join(f'{b:.2f}' for _, b in pairs)} | "
+            f"{', '.join(f'{b / a:.2f}x' for a, b in pairs)} | {median:.2f}x | "
+            f"{'yes' if same else 'NO'} |"
+        )
+    return (
+        f"Oracle policy, default kwargs, test split; each round is {episodes} episodes run "
+        "locally in one process and in a Ray of one CPU that is already up (after a "
+        "one-episode warm-up), the two alternating which goes first, so that a drift of "
+        "this shared machine's speed falls on both.  Ray's start-up is not in these figures: "
+        "a local Ray took 2.8-4.0 s to start here and 0.3 s to run its first task (measured "
+        f"2026-12-25).  Load average at the start {load:.2f} ({os.cpu_count()} cores).\n\n"
+        + "\n".join(lines)
+    )
 
 
 # (name, backend, workers, layout): as MODES
@@ -208,14 +279,36 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument(
         "--dataset-shapes", type=int, default=2, help="shapes per category of the build (0: skip)"
     )
+    p.add_argument(
+        "--overhead-rounds",
+        type=int,
+        default=0,
+        help="instead: local against one warm Ray worker in this many interleaved rounds of "
+        "--episodes each (RESULTS section ray-overhead)",
+    )
     p.add_argument("--no-results", action="store_true", help="do not touch RESULTS.md")
     a = p.parse_args(argv)
     if a.episodes < 1:
         p.error(f"--episodes must be >= 1, got {a.episodes}")
+    if a.overhead_rounds < 0:
+        p.error(f"--overhead-rounds must be >= 0, got {a.overhead_rounds}")
     envs = tuple(e.strip() for e in a.envs.split(",") if e.strip())
     if not envs:
         p.error("--envs needs at least one env id")
     load = os.getloadavg()[0]
+    if a.overhead_rounds:
+        with tempfile.TemporaryDirectory() as tmp:
+            rows = {e: overhead(e, a.episodes, a.overhead_rounds, Path(tmp)) for e in envs}
+        body = overhead_report(a.episodes, rows, load)
+        print(body)
+        if not a.no_results:
+            command = (
+                f"python -m affsim.benchmarks.ray_scaling --overhead-rounds {a.overhead_rounds} "
+                f"--episodes {a.episodes} --envs {','.join(envs)}"
+            )
+            title = "Ray backend: one worker against local, interleaved"
+            update_section("ray-overhead", title, command, body)
+        return
     with tempfile.TemporaryDirectory() as tmp:
         rows = {e: measure(e, a.episodes, Path(tmp)) for e in envs}
         dataset = dataset_rates(a.dataset_shapes, Path(tmp)) if a.dataset_shapes else None

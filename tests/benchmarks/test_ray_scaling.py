@@ -5,7 +5,14 @@ from __future__ import annotations
 
 import pytest
 
-from affsim.benchmarks.ray_scaling import dataset_rates, dataset_report, measure, report
+from affsim.benchmarks.ray_scaling import (
+    dataset_rates,
+    dataset_report,
+    measure,
+    overhead,
+    overhead_report,
+    report,
+)
 
 pytest.importorskip("ray")
 
@@ -34,3 +41,13 @@ def test_dataset_modes_build_the_same_bytes(tmp_path) -> None:
     )
     table = dataset_report(3, rates, same)
     assert table.rstrip().endswith("| yes |") and "ray 2 / 1" in table
+
+
+@pytest.mark.slow
+@pytest.mark.subprocess
+def test_interleaved_overhead_rounds_agree(tmp_path) -> None:
+    pairs, same = overhead("affsim/Touch-v1", 2, 2, tmp_path, SMALL)
+    assert same and len(pairs) == 2 and min(min(p) for p in pairs) > 0
+    body = overhead_report(2, {"affsim/Touch-v1": (pairs, same)}, load=0.0)
+    row = next(line for line in body.splitlines() if line.startswith("| affsim/Touch-v1"))
+    assert row.endswith("| yes |") and row.count("x") >= 3  # two rounds' ratios and the median
