@@ -75,10 +75,14 @@ def _init(ray, workers: int, address: str | None) -> bool:
         return False
     try:
         if address is None:
+            # address="local": a new Ray of its own even where a cluster runs on this
+            # machine (ray.init() alone would join that one, and refuse num_cpus).
             # The workers inherit this process's environment (MUJOCO_GL: importing
             # affsim set it), so they render as it does; a runtime_env saying so
             # would cost its agent ~1.1 s before the first task.
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+            ray.init(
+                address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False
+            )
         else:
             ray.init(address=address, log_to_driver=False)
     except Exception as err:  # Ray raises several types for "no cluster there"

@@ -58,7 +58,7 @@ def _layout(layout: str | None, workers: int) -> Iterator[str | None]:
     from ray.cluster_utils import Cluster
 
     if layout == "1 node":
-        ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        ray.init(address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False)
         try:
             yield None
         finally:
@@ -125,7 +125,7 @@ def overhead(
     import ray
 
     pairs, same = [], True
-    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+    ray.init(address="local", num_cpus=1, include_dashboard=False, log_to_driver=False)
     try:
         warm = {"backend": "ray", "workers": 1, "address": None}
         _evaluate(env_id, 1, out / "warmup.json", env_kwargs, warm)

@@ -82,9 +82,7 @@ class _CountRealLlmLoads(importlib.abc.MetaPathFinder):
         def exec_module(module):
             run_module(module)
             cls = module.AutoModelForCausalLM
-            cls.from_pretrained = classmethod(
-                _counted("real_llm", cls.from_pretrained.__func__)
-            )
+            cls.from_pretrained = classmethod(_counted("real_llm", cls.from_pretrained.__func__))
             sys.meta_path.remove(self)
 
         spec.loader.exec_module = exec_module
@@ -101,9 +99,25 @@ if _AUTO not in sys.modules:
 SPLIT_BY_PARAMETER = ("tests/affsim/objects/test_library.py",)
 
 
+# Files that start Ray run one after another on one worker: `--address auto`
+# (the "no cluster" tests) joins any Ray running on this machine, so a Ray
+# another worker had up made those tests pass or fail by timing.
+RAY_FILES = (
+    "tests/affsim/dataset/test_dataset_ray.py",
+    "tests/affsim/test_ray_backend.py",
+    "tests/benchmarks/test_oracle_ray.py",
+    "tests/benchmarks/test_ray_scaling.py",
+    "tests/benchmarks/test_suites.py",
+    "tests/envs/test_eval_ray.py",
+)
+
+
 def work_unit(nodeid: str) -> str:
-    """The xdist work unit of a test: its file, or file and parameter for SPLIT_BY_PARAMETER."""
+    """The xdist work unit of a test: its file, or file and parameter for
+    SPLIT_BY_PARAMETER, or one unit for all of RAY_FILES."""
     path = nodeid.split("::")[0]
+    if path in RAY_FILES:
+        return "ray"
     if path in SPLIT_BY_PARAMETER and nodeid.endswith("]"):
         return f"{path}[{nodeid.rsplit('[', 1)[1]}"
     return path

@@ -22,7 +22,7 @@ HEIGHT = f"{ROOT / 'examples' / 'my_predictor.py'}:HeightPredictor"
 
 # A predictor whose worker process dies once, the first time it is asked
 # (a marker file says it already has): Ray must run that task again.
-DYING = '''
+DYING = """
 import os
 from pathlib import Path
 import numpy as np
@@ -37,10 +37,10 @@ class Dying:
         return np.asarray(points, np.float32)[:, 2] * 0 + 1.0
     def predict_batch(self, points, instructions):
         return np.stack([self.predict(p, q) for p, q in zip(points, instructions)])
-'''
+"""
 
 # A predictor that writes its process id to a file each time one is built.
-COUNTED = '''
+COUNTED = """
 import os
 import numpy as np
 
@@ -52,7 +52,7 @@ class Counted:
         return np.asarray(points, np.float32)[:, 2] * 0 + 1.0
     def predict_batch(self, points, instructions):
         return np.stack([self.predict(p, q) for p, q in zip(points, instructions)])
-'''
+"""
 
 
 def _cfg(tmp_path: Path, name: str, **kw) -> EvalConfig:
@@ -74,7 +74,7 @@ def test_ray_gives_the_local_records_for_the_oracle_and_a_model(tmp_path: Path) 
 def test_chunking_resume_and_a_dead_worker_change_no_record(tmp_path: Path) -> None:
     import ray
 
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
         whole = run(_cfg(tmp_path, "whole", backend="ray", workers=2))
         # a second evaluation in the same session gets its own env and policy in
@@ -95,7 +95,9 @@ def test_chunking_resume_and_a_dead_worker_change_no_record(tmp_path: Path) -> N
         spec = {"predictor": f"{tmp_path / 'dying.py'}:Dying"}
         (tmp_path / "done").write_text("")  # the local reference never dies
         local = run(
-            _cfg(tmp_path, "dying-local", **spec, predictor_kwargs={"marker": str(tmp_path / "done")})
+            _cfg(
+                tmp_path, "dying-local", **spec, predictor_kwargs={"marker": str(tmp_path / "done")}
+            )
         )
         marker = {"predictor_kwargs": {"marker": str(tmp_path / "died")}}
         died = run(_cfg(tmp_path, "dying-ray", backend="ray", workers=2, **spec, **marker))

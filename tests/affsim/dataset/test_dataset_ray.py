@@ -47,7 +47,7 @@ def local(tmp_path_factory) -> dict[str, bytes]:
 
 @pytest.fixture  # per test: test_no_cluster_... needs no Ray open in this process
 def session():
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False)
     yield
     ray.shutdown()
 
