@@ -75,12 +75,15 @@ def _layout(layout: str | None, workers: int) -> Iterator[str | None]:
         cluster.shutdown()
 
 
-def _evaluate(env_id: str, episodes: int, out: Path, env_kwargs: dict | None, mode: dict):
+def _evaluate(
+    env_id: str, episodes: int, out: Path, env_kwargs: dict | None, mode: dict, seed: int = 0
+):
     return run(
         EvalConfig(
             env=env_id,
             policy="oracle",
             episodes=episodes,
+            seed=seed,
             progress=False,
             overwrite=True,
             env_kwargs=dict(env_kwargs or {}),
@@ -122,31 +125,16 @@ def overhead(
     first in even rounds and Ray first in odd ones, so that a drift of this
     shared machine's speed falls on both.  Returns (local, ray) episodes/s
     per round and whether every round's records agree."""
-    import ray
-
     pairs, same = [], True
-    ray.init(address="local", num_cpus=1, include_dashboard=False, log_to_driver=False)
-    try:
-        warm = {"backend": "ray", "workers": 1, "address": None}
+    warm = {"backend": "ray", "workers": 1, "address": None}
+    with _layout("1 node", 1):
         _evaluate(env_id, 1, out / "warmup.json", env_kwargs, warm)
         for r in range(rounds):
             got = {}
             for name in ("local", "ray") if r % 2 == 0 else ("ray", "local"):
                 mode = warm if name == "ray" else {"backend": "local", "workers": 1}
-                res = run(
-                    EvalConfig(
-                        env=env_id,
-                        policy="oracle",
-                        episodes=episodes,
-                        seed=r * episodes,
-                        progress=False,
-                        overwrite=True,
-                        env_kwargs=dict(env_kwargs or {}),
-                        out=str(out / f"overhead_{name}.json"),
-                        **mode,
-                    )
-                )
-                got[name] = res
+                tag = out / f"overhead_{name}.json"
+                got[name] = _evaluate(env_id, episodes, tag, env_kwargs, mode, seed=r * episodes)
             same &= got["local"].records == got["ray"].records
             pairs.append(
                 tuple(float(got[m].summary["episodes_per_second"]) for m in ("local", "ray"))
@@ -154,8 +142,6 @@ def overhead(
             print(
                 f"{env_id} round {r}: local {pairs[-1][0]:.2f}, ray {pairs[-1][1]:.2f}", flush=True
             )
-    finally:
-        ray.shutdown()
     return pairs, same
 
 

@@ -102,8 +102,9 @@ def pad_scores(p, s, tcp, rot, width, spec, delta, threshold=0.5, loc=None, marg
     mug's rim above its wall); behind the pad the finger is set back by
     ``spec.pad_thickness``, so a point there must lie that much farther out.
     Those within ``delta`` of the farthest are its contacts.  ``margin``: the
-    pad is taken to reach this much farther toward the palm (a scalar or (K,)) (what a coarse
-    convex piece or an unsampled edge just past it can add).  ``loc``: the
+    pad is taken to reach this much farther toward the palm, for what a coarse
+    convex piece or an unsampled edge just past it can add (a scalar, or (K,)
+    per pose).  ``loc``: the
     cloud in each hand frame, (K, N, 3) float32, if the caller has it.
     """
     loc = hand_frame(p, tcp, rot) if loc is None else loc
