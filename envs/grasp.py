@@ -54,7 +54,7 @@ class GraspEnv(AffordanceEnv):
     the direction from the palm toward the object (normalised; zero: straight
     down); ``yaw`` in ``[-1, 1]`` turns the closing axis by ``pi * yaw`` about
     the approach from its reference (world x, or y when approaching along x);
-    ``width`` in ``[-1, 1]`` maps to an opening of 0..8 cm.  Use
+    ``width`` in ``[-1, 1]`` maps to an opening of 0..10 cm.  Use
     :meth:`encode_action` (from a :class:`affsim.sim.grasp_pose.GraspPose`) and
     :meth:`decode_action`.
 

@@ -131,7 +131,8 @@ class GraspControlEnv(EpisodeEnv):
     * ``gripper_approach``, ``gripper_closing_axis``: ``Box(-1, 1, (3,),
       float32)`` unit vectors (the hand's z and y axes, world frame); with the
       position they are the hand's full pose, without a quaternion's double cover.
-    * ``gripper_opening``: ``Box(0, 0.08, (1,), float32)``, the pad gap in metres.
+    * ``gripper_opening``: ``Box(0, 0.1, (1,), float32)`` (0 to the gripper's
+      ``max_opening``), the pad gap in metres.
     * ``instruction``: ``Text(256, printable)``, the question.
     * optional ``rgb``, ``depth``, ``normals`` (kwargs), as observed at reset.
 
@@ -147,7 +148,7 @@ class GraspControlEnv(EpisodeEnv):
     just above the table to ``lift_target`` above the start) and within
     ``max_lead`` of the hand; the hand turns by ``max_rotation * dyaw`` about
     its approach; ``fingers`` in ``[-1, 1]`` sets the commanded opening
-    ``0..8 cm`` (-1 closes: each finger's position actuator squeezes, force
+    ``0..10 cm`` (-1 closes: each finger's position actuator squeezes, force
     limited to 40 N).  The targets are interpolated over the step's physics
     steps.
 

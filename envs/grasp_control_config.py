@@ -70,7 +70,7 @@ class ControlConfig:
     # succeeding (which ends the episode) always pays more than hovering near the region.
     success_bonus: float = 50.0
     # How the fingers action maps to the finger actuators' target.  False (-v0): an
-    # opening of 0..8 cm, so a closed hand squeezes only kp x the object's half-width
+    # opening of 0..max_opening (10 cm), so a closed hand squeezes only kp x the object's half-width
     # (~8 N on a 4 cm handle).  True (-v1): -1..1 spans the target from the planner's
     # squeeze target (closed past zero: the 40 N force limit, as affsim.sim.primitives.grasp
     # squeezes) to fully open, so what an agent can hold matches what the planner holds.

@@ -5,7 +5,7 @@ wrote: ``episodes`` Grasp-v1 episodes per grasp-type affordance the object
 carries (grasp, wrap_grasp, lift), seeds ``seed .. seed + episodes - 1``,
 with the ground-truth oracle (:class:`affsim.envs.policies.OraclePolicy`).
 The oracle plans on the true region, so a low rate says the physics or the
-geometry is the problem (too heavy, too wide for the 8 cm gripper, a region
+geometry is the problem (too heavy, too wide for the 10 cm gripper, a region
 with no room for the fingers), not a model.
 """
 

@@ -92,7 +92,7 @@ def antipodal_pairs(p, n, seeds, in_region, cfg, max_distance, chunk=64):
         :data:`GUESSED_WALL` a guessed wall); the sheet and wall pairs come last.
     """
     cos_f = np.cos(np.deg2rad(cfg.friction_deg))
-    virtual_max = max_distance + cfg.max_pair_margin - cfg.virtual_margin
+    virtual_max = min(max_distance + cfg.max_pair_margin - cfg.virtual_margin, cfg.max_virtual_width)
     out_i, out_j, out_q, out_t = [], [], [], []
     edge_radius = None  # sheet_radius(...), computed the first time a seed needs it
     for start in range(0, len(seeds), chunk):

@@ -21,7 +21,10 @@ class GripperSpec:
     """Dimensions of the parallel-jaw gripper, metres.
 
     Attributes:
-        max_opening: largest distance between the pads (Franka hand: 8 cm).
+        max_opening: largest distance between the pads: 10 cm, wider than a
+            Franka hand's 8 cm so that wine and squat bottle bodies (7.5-9 cm)
+            fit a wrap grasp (issue 14: Bottle 83 -> see RESULTS *oracle*).
+            Pass 0.08 for the Franka's.
         finger_length: from the palm face to the fingertip, along z.
         finger_thickness: finger size along the closing axis.
         finger_width: finger size along x.
@@ -33,7 +36,7 @@ class GripperSpec:
         probe_radius: radius of the touch probe's tip sphere.
     """
 
-    max_opening: float = 0.08
+    max_opening: float = 0.10
     finger_length: float = 0.05
     finger_thickness: float = 0.012
     finger_width: float = 0.02

@@ -97,8 +97,15 @@ class GraspPlannerConfig:
     wall_sag: float = 0.0003
     # Thinner pairs are noise or one surface; a mug's or bowl's 3 mm wall is not.
     min_pair_distance: float = 0.0025
-    max_pair_margin: float = 0.005  # pair distance <= max_opening - this (a 7.4 cm bottle fits)
+    max_pair_margin: float = 0.005  # pair distance <= max_opening - this (a 9.4 cm bottle fits)
     virtual_margin: float = 0.01  # the same for a guessed (virtual) pair: its far side is unseen
+    # The widest guessed (round) pair, whatever the hand opens to: with a 10 cm
+    # hand, 8-9 cm circles fitted where a hat's brim joins its crown ranked
+    # first and put a pad on the crown (Hat 94 -> 84% in the oracle benchmark).
+    max_virtual_width: float = 0.07
+    # A guessed pair is predicted pure only if its seed lies at least this
+    # fraction of border_scale from the nearest observed point outside the region.
+    virtual_border: float = 0.3
     opening_margin: float = 0.015  # opening = pair distance + this (clamped to max_opening)
     # Poses collision-checked at most (best first), bounds the run time; top-down
     # approaches to a bottle's body rank high and all collide, so allow many.
@@ -157,7 +164,7 @@ class GraspPlannerConfig:
         check_positive(self, "max_checks", "n_approaches", "clearance_scale", "normal_k", "k")
         check_positive(self, "pool", "contact_depth", "sheet_thickness", "sheet_radius")
         check_positive(self, "sheet_flatness", "border_scale", "wall_thickness", "wall_radius")
-        check_positive(self, "wall_sag")
+        check_positive(self, "wall_sag", "max_virtual_width")
         if self.sheet_spacings < 0:
             raise ValueError(
                 f"sheet_spacings must be >= 0 (0: a fixed radius), got {self.sheet_spacings!r}"
@@ -288,20 +295,17 @@ def plan_grasps(
         picked = tuple(a[sel] for a in (*pairs, kind))
         return _rank_pairs(p, s, n, vps, region, fallback, spec, table_z, rng, config, picked)
 
-    # Tilted pinches of a sheet are ranked only where nothing else fits, and
-    # guessed walls only where nothing else is predicted to touch the region
-    # alone (so the pairs before them, and their approach draws, stay as they are).
-    cands: list[GraspCandidate] = []
-    for sel in (kind < TILTED_SHEET, kind == TILTED_SHEET):
-        if sel.any():
-            cands = rank(sel)
-            if cands:
-                break
-    walls = kind == GUESSED_WALL
-    if walls.any() and not (cands and cands[0].predicted_pure):
-        guessed = rank(walls)
-        if guessed and (guessed[0].predicted_pure or not cands):
-            return guessed
+    # Tilted pinches of a sheet, then guessed walls, are ranked only where
+    # nothing before them is predicted to touch the region alone (so the pairs
+    # before them, and their approach draws, stay as they are), and are taken
+    # where they are predicted pure or nothing else fits.
+    first = kind < TILTED_SHEET
+    cands: list[GraspCandidate] = rank(first) if first.any() else []
+    for later in (kind == TILTED_SHEET, kind == GUESSED_WALL):
+        if later.any() and not (cands and cands[0].predicted_pure):
+            guessed = rank(later)
+            if guessed and (guessed[0].predicted_pure or not cands):
+                cands = guessed
     return cands
 
 
@@ -406,6 +410,10 @@ def _rank_pairs(
     clear = clearance(p, tcp, rot, boxes[pool], width, spec, config.clearance_scale, loc)
     terms["clearance"] = np.minimum(clear, config.clearance_scale) / config.clearance_scale
     terms["border"] = _border_term(p, s, pi, qi, pair, config)
+    # A guessed far side is predicted in the region only with room round its
+    # seed: at a hat's brim, 3-5 mm from the unseen crown below, round guesses
+    # ranked first and the far pad met the crown.
+    pure &= (qi[pair] >= 0) | (terms["border"] >= config.virtual_border)
     quality = sum(weights[t] * terms[t] for t in GRASP_TERMS) / total
     cos_nms = np.cos(np.deg2rad(config.nms_angle_deg))
     chosen: list[int] = []

@@ -16,6 +16,7 @@ from affsim.envs import make_vec
 from affsim.envs.grasp_control import DOWN, GRIPPER_KEYS, TERMS, ControlConfig, hand_quat
 from affsim.envs.policies import OraclePolicy
 from affsim.envs.wrappers import EncodeInstruction, decode_instruction
+from affsim.sim.grasp_pose import GripperSpec
 from tests.envs.helpers import SMALL
 
 ENV_ID = "affsim/GraspControl-v0"
@@ -79,7 +80,7 @@ def test_observation_scores_and_gripper_state() -> None:
     assert obs["points"].shape == (512, 3) and obs["scores"].dtype == np.float32
     assert np.array_equal(obs["scores"], info["gt_mask"].astype(np.float32))
     assert np.allclose(obs["gripper_approach"], DOWN, atol=1e-6)  # top-down hand
-    assert math.isclose(float(obs["gripper_opening"][0]), 0.08, abs_tol=1e-6)  # starts open
+    assert math.isclose(float(obs["gripper_opening"][0]), GripperSpec().max_opening, abs_tol=1e-6)  # starts open
     assert obs["instruction"] == info["question"] and "gt_mask" not in obs
     assert "scores" not in make().reset(seed=0)[0]
     pred = make(scores="predictor", predictor=HeightPredictor())

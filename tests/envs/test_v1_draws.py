@@ -88,5 +88,7 @@ def test_graspcontrol_v1_closes_with_the_planners_squeeze() -> None:
         v0 = _closed_finger_force("affsim/GraspControl-v0")
     v1 = _closed_finger_force("affsim/GraspControl-v1")
     # closed past zero, the position actuators press at their force limit, as grasp() does
-    assert v1 == pytest.approx(dyn.finger_force, rel=0.05)
+    # (closed on nothing, each finger sinks 6.7 mm into its soft joint limit, which
+    # takes 7% off the force: 37.3 N with the 10 cm hand, 38.9 N with 8 cm)
+    assert v1 == pytest.approx(dyn.finger_force, rel=0.1)
     assert v0 < 0.25 * v1  # v0's closed target is the closed position: barely any force

@@ -118,7 +118,7 @@ def test_box_grasp_is_antipodal_and_fits() -> None:
         i, j = g.contact_indices
         assert normals[i] @ normals[j] < -0.99  # opposite faces
         assert abs(normals[i] @ g.pose.closing_axis) > 0.9
-        assert g.pose.width <= 0.08
+        assert g.pose.width <= SPEC.max_opening
         assert g.terms["antipodal"] > 0.5
         assert _hand_hits(g.pose, pts) == 0
     # Without given normals the estimated ones must do as well.
@@ -126,8 +126,8 @@ def test_box_grasp_is_antipodal_and_fits() -> None:
     assert est and normals[est[0].contact_indices[0]] @ normals[est[0].contact_indices[1]] < -0.95
 
 
-def test_one_sided_view_of_a_rod_gets_a_virtual_grasp() -> None:
-    radius = 0.012
+def _one_sided_rod(radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(every surface point, the points a camera at the returned viewpoint sees, viewpoint)."""
     rod = trimesh.creation.cylinder(radius=radius, height=0.12, sections=64)
     rod.apply_translation([0.0, 0.0, 0.06])
     pts, face = trimesh.sample.sample_surface(rod, 4000, seed=0)
@@ -136,6 +136,12 @@ def test_one_sided_view_of_a_rod_gets_a_virtual_grasp() -> None:
     ray = (view - pts) / np.linalg.norm(view - pts, axis=1, keepdims=True)
     front = np.einsum("ij,ij->i", normals, ray) > 0.3  # the far half is never seen
     seen = pts[front] + np.random.default_rng(0).normal(0.0, 3e-4, (int(front.sum()), 3))
+    return pts, seen, view
+
+
+def test_one_sided_view_of_a_rod_gets_a_virtual_grasp() -> None:
+    radius = 0.012
+    pts, seen, view = _one_sided_rod(radius)
     ones = np.ones(len(seen))
     grasps = plan_grasps(seen, ones, rng=np.random.default_rng(0), viewpoints=view)
     assert grasps and grasps[0].virtual and grasps[0].contact_indices[1] == -1
@@ -143,6 +149,26 @@ def test_one_sided_view_of_a_rod_gets_a_virtual_grasp() -> None:
     assert _hand_hits(grasps[0].pose, pts) == 0  # not even the unseen far side
     off = GraspPlannerConfig(virtual_pairs=False)
     assert plan_grasps(seen, ones, rng=np.random.default_rng(0), viewpoints=view, config=off) == []
+
+
+def test_guessed_round_pairs_stay_narrower_than_observed_ones() -> None:
+    """The 10 cm hand pinches an 8.5 cm box seen on both faces, but guesses no
+    8 cm round part from one side (max_virtual_width: on hats such guesses
+    were a brim's join to the crown)."""
+    assert SPEC.max_opening >= 0.1
+    pts, normals = _box_cloud((0.085, 0.12, 0.1))
+    wide = plan_grasps(pts, np.ones(len(pts)), rng=np.random.default_rng(0), normals=normals)
+    assert wide and min(g.pose.width for g in wide) > 0.085
+    _, seen, view = _one_sided_rod(0.04)
+    ones = np.ones(len(seen))
+
+    def guessed_widths(config: GraspPlannerConfig) -> list[float]:
+        grasps = plan_grasps(seen, ones, rng=np.random.default_rng(0), viewpoints=view, config=config)
+        assert grasps and all(g.virtual for g in grasps)  # the rod's far side is never seen
+        return [float(np.linalg.norm(np.subtract(*g.contact_points))) for g in grasps]
+
+    assert max(guessed_widths(GraspPlannerConfig())) <= GraspPlannerConfig().max_virtual_width + 1e-9
+    assert max(guessed_widths(GraspPlannerConfig(max_virtual_width=0.095))) > 0.075
 
 
 def test_too_wide_object_yields_no_candidates() -> None:
@@ -335,3 +361,26 @@ def test_grasps_predicted_to_touch_only_the_region_come_first(mug) -> None:
     assert [g.predicted_pure for g in grasps] == pure  # the flag says so (0/1 scores)
     by_quality = [g.terms["region"] == 1.0 for g in sorted(grasps, key=lambda g: -g.quality)]
     assert by_quality != sorted(by_quality, reverse=True)  # quality alone would mix them
+
+
+def test_guessed_pairs_next_to_the_region_border_are_not_predicted_pure() -> None:
+    """A guessed far side is a guess: within virtual_border x border_scale of a
+    point outside the region that no pad touches (a hat's crown under its brim),
+    a guessed pair is not ranked as touching the region alone."""
+    _, seen, view = _one_sided_rod(0.012)
+    radial = seen[:, :2] / np.linalg.norm(seen[:, :2], axis=1, keepdims=True)
+    band = (seen[:, 2] > 0.03) & (seen[:, 2] < 0.09) & (np.linalg.norm(seen[:, :2], axis=1) > 0.011)
+    inner = seen[band].copy()  # outside points 4 mm inside the seen surface
+    inner[:, :2] -= 0.004 * radial[band]
+    pts = np.concatenate([seen, inner])
+    scores = np.r_[np.ones(len(seen)), np.zeros(len(inner))]
+
+    def pure_near(virtual_border: float) -> list[bool]:
+        config = GraspPlannerConfig(k=32, virtual_border=virtual_border)
+        grasps = plan_grasps(pts, scores, rng=np.random.default_rng(0), viewpoints=view, config=config)
+        near = [g for g in grasps if g.virtual and np.min(np.linalg.norm(inner - pts[g.contact_indices[0]], axis=1)) < 0.006]
+        assert near
+        return [g.predicted_pure for g in near]
+
+    assert not any(pure_near(GraspPlannerConfig().virtual_border))
+    assert any(pure_near(0.0))
