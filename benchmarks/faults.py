@@ -283,8 +283,11 @@ def kill_and_resume(
     trials = []
     for k in range(cfg.trials):
         killed, delay, state = False, 0.0, ""
-        for _ in range(3):  # redraw if the command ended before the kill
-            delay = float(rng.uniform(t_first, KILL_WINDOW * t_end))
+        for attempt in range(3):  # redraw if the command ended before the kill
+            # ... in a window halved each time: on a shared machine a rerun can be
+            # much faster than the reference run that timed the window
+            hi = max(t_first, KILL_WINDOW * t_end * 0.5**attempt)
+            delay = float(rng.uniform(t_first, hi))
             if run_dir.exists():
                 shutil.rmtree(run_dir)
             killed = killed_at(cmd, delay, cfg.timeout_s)
