@@ -117,10 +117,11 @@ def test_a_sparse_brim_widens_the_edge_test() -> None:
     )
 
 
-def test_a_low_brim_is_pinched_tilted_only_where_square_does_not_fit() -> None:
+def test_a_low_brim_is_pinched_tilted_only_where_no_square_pinch_is_predicted_pure() -> None:
     # The palm is 20 cm across the closing axis: closing square to a level brim
     # 6 cm up drives it into the table, so only tilted chords are left; 14 cm
-    # up the square pinch fits and comes first.
+    # up the square pinch fits, is predicted to touch the brim alone, and the
+    # tilted chords are not ranked at all.
     view = np.array([0.5, 0.0, 0.6])
     rng = np.random.default_rng(0)
     pts, normals, scores, _ = _brim_on_a_crown(height=0.06)
