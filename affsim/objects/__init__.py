@@ -91,5 +91,5 @@ def make_object(category: str, seed: int) -> LabeledObject:
     fam = family(category)
     seed = _check_seed(seed)
     rng = np.random.default_rng(np.random.SeedSequence([seed, vocab.CATEGORY_INDEX[fam.category]]))
-    shapes, params = fam.build(rng)
-    return assemble(fam, seed, shapes, params)
+    shapes, params, *joints = fam.build(rng)
+    return assemble(fam, seed, shapes, params, *joints)

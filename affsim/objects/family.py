@@ -16,10 +16,15 @@ import numpy as np
 
 from affsim import vocab
 from affsim.objects.geometry import Shape
+from affsim.objects.joints import Joint
 from affsim.objects.labeled import LabeledObject, ParamValue, Part
 from affsim.objects.materials import density
 
-BuildResult = tuple[dict[str, Shape], dict[str, ParamValue]]
+# (shapes by part name, params) or, for an articulated family, (shapes, params, joints)
+BuildResult = (
+    tuple[dict[str, Shape], dict[str, ParamValue]]
+    | tuple[dict[str, Shape], dict[str, ParamValue], tuple[Joint, ...]]
+)
 
 
 @dataclass(frozen=True)
@@ -52,7 +57,9 @@ class Family:
         size_range: (min, max) of the largest bounding-box extent, metres.
         variants: names of the structural variants ``build`` chooses among.
         build: ``build(rng) -> (shapes by part name, params)``; params hold
-            every drawn shape parameter and a ``"variant"`` string.
+            every drawn shape parameter and a ``"variant"`` string.  An
+            articulated family returns its joints third (object frame of the
+            shapes, before :func:`assemble` centres them).
         description: one line for the README.
     """
 
@@ -82,7 +89,11 @@ class Family:
 
 
 def assemble(
-    family: Family, seed: int, shapes: Mapping[str, Shape], params: Mapping[str, ParamValue]
+    family: Family,
+    seed: int,
+    shapes: Mapping[str, Shape],
+    params: Mapping[str, ParamValue],
+    joints: tuple[Joint, ...] = (),
 ) -> LabeledObject:
     """Build a LabeledObject from a family's shapes.
 
@@ -107,7 +118,8 @@ def assemble(
             continue
         s = shapes[name].translated(offset)
         parts.append(Part(name, s.mesh, frozenset(spec.affordances), s.pieces, spec.material))
-    obj = LabeledObject(family.category, int(seed), tuple(parts), dict(params))
+    moved = tuple(j.translated(offset) for j in joints)
+    obj = LabeledObject(family.category, int(seed), tuple(parts), dict(params), moved)
     missing = set(vocab.category_affordances(family.category)) - set(obj.affordances)
     if missing:
         raise ValueError(f"{family.category} seed {seed} lacks affordances {sorted(missing)}")

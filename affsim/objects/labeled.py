@@ -16,6 +16,7 @@ import trimesh
 from scipy.spatial import cKDTree
 
 from affsim import vocab
+from affsim.objects.joints import Joint, check_joints
 from affsim.objects.mass import Moments, PartPhysics, shell_moments, solid_moments
 from affsim.objects.materials import density
 from affsim.objects.surface import visible_surface
@@ -117,12 +118,15 @@ class LabeledObject:
         seed: the seed it was generated from (0 for imported meshes).
         parts: the parts, in a fixed order; part ids index this tuple.
         params: the shape parameters and structural variant it was built with.
+        joints: the joints of an articulated object, each naming the parts of
+            its moving link (:mod:`affsim.objects.joints`); () for a static one.
     """
 
     category: str
     seed: int
     parts: tuple[Part, ...]
     params: Mapping[str, ParamValue] = field(default_factory=dict)
+    joints: tuple[Joint, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "category", vocab.object_category(self.category))
@@ -131,6 +135,7 @@ class LabeledObject:
         names = [p.name for p in self.parts]
         if len(set(names)) != len(names):
             raise ValueError(f"part names must be unique, got {names}")
+        object.__setattr__(self, "joints", check_joints(self.joints, tuple(names)))
 
     # ------------------------------------------------------------------ structure
 

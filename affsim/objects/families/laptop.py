@@ -16,6 +16,7 @@ import numpy as np
 from affsim.objects import geometry as g
 from affsim.objects.families.keyboard import MAIN_ROWS, NUMPAD, keycaps, rows_to_keys
 from affsim.objects.family import Family, PartSpec
+from affsim.objects.joints import Joint
 
 PADS = ("touchpad", "no-touchpad")
 PADS_NUM = ("numpad", "no-numpad")
@@ -23,6 +24,8 @@ INCH = 0.0254
 # The bottom row of a laptop: Ctrl Fn Super Alt Space Alt Ctrl, then the arrows.
 BOTTOM_ROW = (1.25, 1.0, 1.0, 1.25, 5.25, 1.25, 1.0)
 
+
+LID_RANGE = (0.0, float(np.deg2rad(135.0)))  # rad: shut to past the widest drawn 130 degrees
 
 def _clip(poly: np.ndarray, axis: int, value: float, keep_above: bool) -> np.ndarray:
     """Convex polygon (k, 2) cut by the line ``poly[:, axis] = value``, one side kept."""
@@ -158,7 +161,11 @@ def build(rng: np.random.Generator):
     }
     # Plain floats, not numpy scalars, so params compare and serialise simply.
     params = {k: float(v) if isinstance(v, float) else v for k, v in params.items()}
-    return shapes, params
+    # Placed by a turn of -(angle - 90 deg) about +x through the hinge line, so
+    # opening turns about -x; 0 is the lid shut over the base.
+    lid_joint = Joint("lid", "hinge", ("lid", "screen"), axis=(-1.0, 0.0, 0.0), anchor=hinge,
+                      range=LID_RANGE, value=float(angle))
+    return shapes, params, (lid_joint,)
 
 
 FAMILY = Family(

@@ -14,8 +14,10 @@ import numpy as np
 
 from affsim.objects import geometry as g
 from affsim.objects.family import Family, PartSpec
+from affsim.objects.joints import Joint
 
 OPENERS = ("bar", "grip", "button")
+DOOR_RANGE = (0.0, 1.9)  # rad: shut to the widest drawn swing (109 degrees)
 CONTROLS = ("keypad", "dials")
 DOORS = ("closed", "open")
 
@@ -130,7 +132,10 @@ def build(rng: np.random.Generator):
         "window_height": window_h, "handle_fraction": handle_frac, "handle_size": handle_size,
         "handle_reach": handle_reach, "turntable_fraction": turntable_frac, "door_angle": angle,
     }
-    return shapes, params
+    # The door turns about the hinge line by -angle about +z: opening is about -z.
+    door_joint = Joint("door", "hinge", tuple(swing), axis=(0.0, 0.0, -1.0),
+                       anchor=(-w2, y0, 0.0), range=DOOR_RANGE, value=angle)
+    return shapes, params, (door_joint,)
 
 
 FAMILY = Family(

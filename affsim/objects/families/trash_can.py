@@ -14,12 +14,15 @@ import trimesh
 
 from affsim.objects import geometry as g
 from affsim.objects.family import Family, PartSpec
+from affsim.objects.joints import Joint
 
 LIDS = ("pedal", "flip", "swing")
 SHAPES = ("round", "square")
 OV = 0.0005  # how far touching parts reach into each other: joints are buried, not coincident
 SECTIONS = 28  # outline points; also the wall pieces per band
 
+
+LID_RANGE = (0.0, 1.4)  # rad: shut to past the widest drawn 1.1 (63 degrees)
 
 def _offset(poly: np.ndarray, d: float) -> np.ndarray:
     """Convex counter-clockwise polygon (k, 2) moved inward by ``d`` (mitred corners)."""
@@ -172,7 +175,12 @@ def build(rng: np.random.Generator):
         "lid_skirt": skirt, "lid_angle": lid_angle, "hood_height": hood, "mouth": mouth,
         "flap_angle": flap_angle, "pedal_width": pedal_w, "pedal_reach": pedal_reach,
     }
-    return shapes, params
+    if lid_kind == "swing":  # the flap is one mesh with the hood: no joint to give it
+        return shapes, params
+    # The lid turns by -lid_angle about +x through the pin: opening is about -x.
+    lid_joint = Joint("lid", "hinge", ("lid",), axis=(-1.0, 0.0, 0.0),
+                      anchor=(0.0, y_hinge, z_hinge), range=LID_RANGE, value=lid_angle)
+    return shapes, params, (lid_joint,)
 
 
 FAMILY = Family(
