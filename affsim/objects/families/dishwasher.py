@@ -15,6 +15,7 @@ import numpy as np
 
 from affsim.objects import geometry as g
 from affsim.objects.family import Family, PartSpec
+from affsim.objects.joints import Joint
 
 HANDLES = ("bar", "lip", "tab")
 CONTROLS = ("front", "top")
@@ -26,6 +27,8 @@ OV = 0.0005  # how far touching panels reach into each other: joints are buried,
 SIDE = SHEET  # cabinet side and back sheets
 LINER = 0.003  # plastic tub wall
 
+
+DOOR_RANGE = (0.0, float(np.pi / 2))  # rad: shut to level (the drawn drops reach 1.4)
 
 def _rack(lo, hi, rod: float, n_x: int, n_y: int, tine_rows: tuple[float, ...]) -> g.Shape:
     """Wire basket in ``lo..hi``: floor grid, top and mid rails, corner posts, upright tines.
@@ -163,7 +166,10 @@ def build(rng: np.random.Generator):
     }
     shapes = {"body": g.union(body), "top": top, "tub": g.union(tub), "racks": g.union(racks)}
     shapes.update(swing)
-    return shapes, params
+    # The door drops by +angle about +x through its bottom edge, carrying handle and controls.
+    door_joint = Joint("door", "hinge", tuple(swing), axis=(1.0, 0.0, 0.0), anchor=hinge,
+                       range=DOOR_RANGE, value=angle)
+    return shapes, params, (door_joint,)
 
 
 FAMILY = Family(

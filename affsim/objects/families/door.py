@@ -18,12 +18,14 @@ import numpy as np
 
 from affsim.objects import geometry as g
 from affsim.objects.family import BuildResult, Family, PartSpec
+from affsim.objects.joints import Joint
 
 HANDLES = ("lever", "knob", "bar")
 LEAVES = ("flat", "panelled", "glazed")
 
 _GAP = 0.003  # between leaf and frame
 _SILL = 0.015  # threshold height; the leaf clears it by another 4 mm
+LEAF_RANGE = (0.0, float(np.deg2rad(100.0)))  # rad: shut to just past square to the wall
 
 
 def _framed_leaf(
@@ -236,7 +238,12 @@ def build(rng: np.random.Generator) -> BuildResult:
         "plate_width": plate_w,
         "plate_height": plate_h,
     }
-    return shapes, params
+    # The leaf swings on the frame's hinge pins, away from the stop strip behind
+    # it (toward -y): its free (+x) edge turns toward -y, about -z.
+    pins = (-leaf_w / 2 - _GAP / 2, -leaf_t / 2 - 0.004, 0.0)
+    leaf_parts = tuple(p for p in ("panel", "glass", "handle") if p in shapes)
+    leaf_joint = Joint("leaf", "hinge", leaf_parts, axis=(0.0, 0.0, -1.0), anchor=pins, range=LEAF_RANGE)
+    return shapes, params, (leaf_joint,)
 
 
 FAMILY = Family(

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import trimesh
 
 from affsim.objects import make_object
 from affsim.objects.joints import Joint, pose_joint
 from affsim.objects.labeled import LabeledObject
 
-ARTICULATED = {"Microwave": "door", "Laptop": "lid", "TrashCan": "lid"}
+ARTICULATED = {"Dishwasher": "door", "Door": "leaf", "Laptop": "lid", "Microwave": "door", "TrashCan": "lid"}
 
 
 def _verts(obj: LabeledObject, names) -> np.ndarray:
@@ -61,6 +62,21 @@ def test_shut_doors_and_lids_close_over_their_base() -> None:
     lid = _verts(pose_joint(laptop, "lid", 0.0), ["lid", "screen"])
     assert lid[:, 2].max() < base[:, 2].max() + 0.01  # flat over the base
     assert lid[:, 1].min() > base[:, 1].min() - 0.01 and lid[:, 1].max() < base[:, 1].max() + 0.01
+
+
+def test_a_door_leaf_swings_clear_of_its_frame_and_a_dishwasher_door_drops_level() -> None:
+    door = make_object("Door", 0)
+    (leaf,) = door.joints
+    assert leaf.value == 0.0 and set(leaf.parts) >= {"panel", "handle"}
+    frame = [trimesh.Trimesh(p.vertices, p.faces) for p in door.part("frame").pieces]
+    shut = door.part("panel").mesh.vertices
+    for q in np.linspace(0.2, leaf.range[1], 4):
+        panel = pose_joint(door, "leaf", q).part("panel").mesh.vertices
+        assert not any(piece.contains(panel).any() for piece in frame)
+        assert panel[:, 1].mean() < shut[:, 1].mean() - 0.05  # away from the stop strip (-y)
+    dw = make_object("Dishwasher", 0)
+    level = pose_joint(dw, "door", np.pi / 2).part("door").mesh.vertices
+    assert np.ptp(level[:, 2]) < 0.1 and level[:, 1].min() < dw.part("body").mesh.vertices[:, 1].min() - 0.4
 
 
 def test_static_objects_have_no_joints_and_say_so() -> None:
