@@ -11,8 +11,10 @@ the rigid use of every object is unchanged; :func:`pose_joint` gives the
 object with one joint at another value, its parts' meshes and convex pieces
 moved with the link.
 
-This module is the object side of articulation (issue 18, item 1); the
-scenes do not read joints yet: every object is still one free body there.
+This module is the object side of articulation.  Scenes build the joints
+only when asked (``SceneConfig(articulated=True)``: each link a child body of
+the object's base on its joint, :mod:`affsim.sim.scene_model`); by default
+every object is still one free body.
 """
 
 from __future__ import annotations

@@ -13,6 +13,12 @@ no collisions) used for rendering and segmentation.  Mass, centre of mass and
 inertia are set explicitly from the object's materials.  The table top is the
 plane z = 0 of the world, which is also the object frame's resting plane.
 
+With ``SceneConfig(articulated=True)`` an object's joints
+(:mod:`affsim.objects.joints`) become child bodies of the object's body, one
+per link (``object/link/{joint}``), each on its hinge or slide
+(``object/joint/{joint}``) starting at the value its meshes were built at;
+the part names of their geoms are as above, so contacts and labels work alike.
+
 Compiled models are cached by a digest of everything they are built from (the
 object's meshes, pieces, mass properties and name, and the SceneConfig), so a
 new episode with the same object only resets the state.
@@ -43,6 +49,7 @@ __all__ = [
     "OBJECT",
     "OBJECT_JOINT",
     "TABLE",
+    "LinkInput",
     "MeshInput",
     "ObjectInputs",
     "SceneConfig",
@@ -76,6 +83,10 @@ class SceneConfig:
     # hand can reach, so crown up no grasp of the brim exists.  () sets every
     # object down as built.
     upside_down: tuple[str, ...] = ("Hat",)
+    # Build an object's joints (``obj.joints``) into the model: each link a child
+    # body of the object's base on its hinge or slide, starting at the value its
+    # meshes were built at.  False (the default): every object is one rigid body.
+    articulated: bool = False
 
     def __post_init__(self) -> None:
         if isinstance(self.upside_down, str):
@@ -128,6 +139,36 @@ class ObjectInputs:
     inertia: np.ndarray
     pieces: tuple[MeshInput, ...]
     visuals: tuple[MeshInput, ...]
+    links: tuple[LinkInput, ...] = ()
+
+
+@dataclass(frozen=True, eq=False)
+class LinkInput:
+    """One moving link of an articulated object, as it goes into the spec.
+
+    Attributes:
+        name: the joint's name; the body is ``object/link/{name}``, its joint
+            ``object/joint/{name}``.
+        kind, axis, anchor, range, damping, friction: the joint's
+            (:class:`affsim.objects.joints.Joint`), object frame.
+        ref: the joint value the link's meshes are at (MuJoCo's ``ref``, and
+            the value a reset starts from).
+        mass, com, inertia, pieces, visuals: as :class:`ObjectInputs`, the link's alone.
+    """
+
+    name: str
+    kind: str
+    axis: np.ndarray
+    anchor: np.ndarray
+    range: tuple[float, float]
+    ref: float
+    damping: float
+    friction: float
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+    pieces: tuple[MeshInput, ...]
+    visuals: tuple[MeshInput, ...]
 
 
 def _mesh_input(name: str, mesh: trimesh.Trimesh, friction: float | None = None) -> MeshInput:
@@ -139,23 +180,50 @@ def _mesh_input(name: str, mesh: trimesh.Trimesh, friction: float | None = None)
     return MeshInput(name, vertices, faces, friction)
 
 
-def object_inputs(obj: LabeledObject) -> ObjectInputs:
-    """The snapshot of ``obj`` that :func:`build_spec` turns into the scene's object."""
-    mp = obj.mass_properties
-    com = np.array(mp.com, dtype=np.float64)
-    inertia = np.array(mp.inertia, dtype=np.float64)
-    com.flags.writeable = inertia.flags.writeable = False
+def _frozen(a) -> np.ndarray:
+    a = np.array(a, dtype=np.float64)
+    a.flags.writeable = False
+    return a
+
+
+def _body_inputs(obj: LabeledObject, parts) -> tuple[float, np.ndarray, np.ndarray, tuple, tuple]:
+    """(mass, com, inertia, pieces, visuals) of ``parts`` of ``obj`` as one body."""
+    mp = obj.mass_properties if len(parts) == len(obj.parts) else LabeledObject(
+        obj.category, obj.seed, tuple(parts)
+    ).mass_properties
+    pieces = tuple(
+        _mesh_input(f"{OBJECT}/{part.name}/{k}", piece, part.physics.friction)
+        for part in parts
+        for k, piece in enumerate(part.pieces)
+    )
+    visuals = tuple(_mesh_input(f"{OBJECT}/visual/{part.name}", part.mesh) for part in parts)
+    return float(mp.mass), _frozen(mp.com), _frozen(mp.inertia), pieces, visuals
+
+
+def object_inputs(obj: LabeledObject, articulated: bool = False) -> ObjectInputs:
+    """The snapshot of ``obj`` that :func:`build_spec` turns into the scene's object.
+
+    With ``articulated`` and joints on ``obj``, the parts on a joint go to its
+    link and the rest stay on the base; otherwise the object is one body.
+    """
+    moving = {p: j for j in obj.joints for p in j.parts} if articulated else {}
+    base = [p for p in obj.parts if p.name not in moving]
+    mass, com, inertia, pieces, visuals = _body_inputs(obj, base)
+    links = []
+    for j in obj.joints if articulated else ():
+        m, c, i, lp, lv = _body_inputs(obj, [p for p in obj.parts if moving.get(p.name) is j])
+        axis, anchor = _frozen(j.axis), _frozen(j.anchor)
+        links.append(
+            LinkInput(j.name, j.kind, axis, anchor, j.range, j.value, j.damping, j.friction, m, c, i, lp, lv)
+        )
     return ObjectInputs(
         model_name=f"affsim_{obj.category}_{obj.seed}",
-        mass=float(mp.mass),
+        mass=mass,
         com=com,
         inertia=inertia,
-        pieces=tuple(
-            _mesh_input(f"{OBJECT}/{part.name}/{k}", piece, part.physics.friction)
-            for part in obj.parts
-            for k, piece in enumerate(part.pieces)
-        ),
-        visuals=tuple(_mesh_input(f"{OBJECT}/visual/{part.name}", part.mesh) for part in obj.parts),
+        pieces=pieces,
+        visuals=visuals,
+        links=tuple(links),
     )
 
 
@@ -167,6 +235,31 @@ def model_key(inputs: ObjectInputs, cfg: SceneConfig) -> str:
 def _add_object(spec: mujoco.MjSpec, obj: ObjectInputs, cfg: SceneConfig) -> None:
     body = spec.worldbody.add_body(name=OBJECT, pos=[0, 0, 0])
     body.add_freejoint(name=f"{OBJECT}/free")
+    _add_body_contents(spec, body, obj, cfg)
+    for link in obj.links:
+        child = body.add_body(name=f"{OBJECT}/link/{link.name}", pos=[0, 0, 0])
+        # MjSpec reads joint ranges and refs in the compiler's angle unit (degrees by default)
+        unit = 180.0 / np.pi if link.kind == "hinge" and spec.compiler.degree else 1.0
+        child.add_joint(
+            name=f"{OBJECT}/joint/{link.name}",
+            type=mujoco.mjtJoint.mjJNT_HINGE if link.kind == "hinge" else mujoco.mjtJoint.mjJNT_SLIDE,
+            axis=[float(x) for x in link.axis],
+            pos=[float(x) for x in link.anchor],
+            range=[unit * link.range[0], unit * link.range[1]],
+            limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+            ref=unit * link.ref,
+            damping=link.damping,
+            frictionloss=link.friction,
+            armature=0.01,
+        )
+        _add_body_contents(spec, child, link, cfg)
+        # The link touches its base along the hinge and where it closes: those
+        # contacts are built in, not collisions.
+        spec.add_exclude(bodyname1=OBJECT, bodyname2=child.name)
+
+
+def _add_body_contents(spec: mujoco.MjSpec, body, obj: ObjectInputs | LinkInput, cfg: SceneConfig) -> None:
+    """Inertial, collision pieces and visual meshes of one body of the object."""
     body.explicitinertial = True
     body.mass = obj.mass
     body.ipos = [float(x) for x in obj.com]
@@ -219,7 +312,7 @@ def _add_object(spec: mujoco.MjSpec, obj: ObjectInputs, cfg: SceneConfig) -> Non
 
 def build_spec(obj: LabeledObject, cfg: SceneConfig = SceneConfig()) -> mujoco.MjSpec:
     """The MjSpec of a scene around ``obj`` (uncompiled, for inspection or editing)."""
-    return _build_spec(object_inputs(obj), cfg)
+    return _build_spec(object_inputs(obj, cfg.articulated), cfg)
 
 
 def _build_spec(obj: ObjectInputs, cfg: SceneConfig) -> mujoco.MjSpec:
@@ -266,7 +359,7 @@ def compile_model(obj: LabeledObject, cfg: SceneConfig = SceneConfig()) -> mujoc
     of ``cfg``.  Two LabeledObjects equal in all of these share one model;
     scenes never write to it except camera poses.
     """
-    inputs = object_inputs(obj)
+    inputs = object_inputs(obj, cfg.articulated)
     key = model_key(inputs, cfg)
     model = _MODEL_CACHE.get(key)
     if model is None:
