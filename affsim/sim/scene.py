@@ -29,6 +29,7 @@ from affsim.sim.scene_model import (
     MAX_IMAGE_WIDTH,
     MODEL_CACHE_SIZE,
     OBJECT,
+    OBJECT_ANCHOR,
     OBJECT_JOINT,
     TABLE,
     MeshInput,
@@ -141,7 +142,9 @@ class Scene:
             other geom and (index 0) for no geom.
         object_joint, hand_joint: ``data.joint`` views of the object's and the
             hand's free joints (``qpos`` (7,): position, then quaternion w x y z;
-            ``qvel`` (6,)).
+            ``qvel`` (6,)); ``object_joint`` is None for a fixed base
+            (``SceneConfig.fixed_base``), held by the mocap body ``object_mocap``
+            (its index in ``data.mocap_pos``; -1 for a free object).
         object_frame, hand_frame: ``data.body`` views of the object and the hand
             (``xpos``, ``xquat``, ``xmat``, ``xipos``: the centre of mass).
         finger_joints: ``data.joint`` views of the two finger slides
@@ -185,7 +188,9 @@ class Scene:
             [g for g in range(m.ngeom) if m.geom(g).name.startswith("gripper/")], dtype=np.int64
         )
         d = self.data
-        self.object_joint = d.joint(OBJECT_JOINT)
+        fixed = OBJECT_ANCHOR in {m.body(b).name for b in range(m.nbody)}
+        self.object_joint = None if fixed else d.joint(OBJECT_JOINT)
+        self.object_mocap = int(m.body_mocapid[m.body(OBJECT_ANCHOR).id]) if fixed else -1
         self.hand_joint = d.joint(HAND_JOINT)
         self.object_frame = d.body(OBJECT)
         self.hand_frame = d.body(grip.HAND)
@@ -293,13 +298,18 @@ class Scene:
             mujoco.mju_mulQuat(q, q.copy(), np.array([0.0, 1.0, 0.0, 0.0]))
             pos[2] += self.obj.bounds[1][2]
         obj = self.object_joint
-        obj.qpos[:3] = pos
-        obj.qpos[3:] = q
-        obj.qvel[:] = 0
+        if obj is None:  # a fixed base: its mocap body holds it there
+            d.mocap_pos[self.object_mocap] = pos
+            d.mocap_quat[self.object_mocap] = q
+        else:
+            obj.qpos[:3] = pos
+            obj.qpos[3:] = q
+            obj.qvel[:] = 0
         self.park_tools()
         if settle:
             self.step(round(self.cfg.settle_time / self.model.opt.timestep))
-            obj.qvel[:] = 0
+            if obj is not None:
+                obj.qvel[:] = 0
             mujoco.mj_forward(self.model, d)
 
     def step(self, n: int = 1) -> None:

@@ -47,6 +47,7 @@ __all__ = [
     "MAX_IMAGE_WIDTH",
     "MODEL_CACHE_SIZE",
     "OBJECT",
+    "OBJECT_ANCHOR",
     "OBJECT_JOINT",
     "TABLE",
     "LinkInput",
@@ -61,6 +62,7 @@ __all__ = [
 
 OBJECT = "object"
 OBJECT_JOINT = f"{OBJECT}/free"
+OBJECT_ANCHOR = f"{OBJECT}/anchor"  # the mocap body of a fixed base
 HAND_JOINT = "gripper/free"  # the hand's free joint (the weld to its mocap body drags it)
 TABLE = "table"
 MAX_CAMERAS = 8  # sensor cameras baked into every model; poses are set at run time
@@ -87,6 +89,10 @@ class SceneConfig:
     # body of the object's base on its hinge or slide, starting at the value its
     # meshes were built at.  False (the default): every object is one rigid body.
     articulated: bool = False
+    # With ``articulated``, the categories whose base stands fixed where it is
+    # placed (a mocap body holds it: appliances and doors do not slide when
+    # their doors are pulled); the others' bases stay free bodies.
+    fixed_base: tuple[str, ...] = ("Dishwasher", "Door", "Microwave", "Refrigerator", "StorageFurniture")
 
     def __post_init__(self) -> None:
         if isinstance(self.upside_down, str):
@@ -94,7 +100,12 @@ class SceneConfig:
                 f"upside_down takes a tuple of category names, got the string {self.upside_down!r}; "
                 f"write ({self.upside_down!r},)"
             )
-        for category in self.upside_down:
+        if isinstance(self.fixed_base, str):
+            raise TypeError(
+                f"fixed_base takes a tuple of category names, got the string {self.fixed_base!r}; "
+                f"write ({self.fixed_base!r},)"
+            )
+        for category in (*self.upside_down, *self.fixed_base):
             vocab.canonical_category(category)
 
 
@@ -140,6 +151,8 @@ class ObjectInputs:
     pieces: tuple[MeshInput, ...]
     visuals: tuple[MeshInput, ...]
     links: tuple[LinkInput, ...] = ()
+    # held where it is placed by the mocap body object/anchor, instead of a free joint
+    fixed: bool = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,11 +213,12 @@ def _body_inputs(obj: LabeledObject, parts) -> tuple[float, np.ndarray, np.ndarr
     return float(mp.mass), _frozen(mp.com), _frozen(mp.inertia), pieces, visuals
 
 
-def object_inputs(obj: LabeledObject, articulated: bool = False) -> ObjectInputs:
+def object_inputs(obj: LabeledObject, articulated: bool = False, fixed: bool = False) -> ObjectInputs:
     """The snapshot of ``obj`` that :func:`build_spec` turns into the scene's object.
 
     With ``articulated`` and joints on ``obj``, the parts on a joint go to its
-    link and the rest stay on the base; otherwise the object is one body.
+    link and the rest stay on the base (held fixed where placed with
+    ``fixed``); otherwise the object is one free body.
     """
     moving = {p: j for j in obj.joints for p in j.parts} if articulated else {}
     base = [p for p in obj.parts if p.name not in moving]
@@ -224,7 +238,13 @@ def object_inputs(obj: LabeledObject, articulated: bool = False) -> ObjectInputs
         pieces=pieces,
         visuals=visuals,
         links=tuple(links),
+        fixed=bool(fixed and links),
     )
+
+
+def scene_object_inputs(obj: LabeledObject, cfg: SceneConfig) -> ObjectInputs:
+    """:func:`object_inputs` as ``cfg`` asks for it (articulated, a fixed base)."""
+    return object_inputs(obj, cfg.articulated, obj.category in cfg.fixed_base)
 
 
 def model_key(inputs: ObjectInputs, cfg: SceneConfig) -> str:
@@ -233,8 +253,11 @@ def model_key(inputs: ObjectInputs, cfg: SceneConfig) -> str:
 
 
 def _add_object(spec: mujoco.MjSpec, obj: ObjectInputs, cfg: SceneConfig) -> None:
-    body = spec.worldbody.add_body(name=OBJECT, pos=[0, 0, 0])
-    body.add_freejoint(name=f"{OBJECT}/free")
+    if obj.fixed:  # a mocap body holds the base where it is placed
+        body = spec.worldbody.add_body(name=OBJECT_ANCHOR, mocap=True).add_body(name=OBJECT)
+    else:
+        body = spec.worldbody.add_body(name=OBJECT, pos=[0, 0, 0])
+        body.add_freejoint(name=f"{OBJECT}/free")
     _add_body_contents(spec, body, obj, cfg)
     for link in obj.links:
         child = body.add_body(name=f"{OBJECT}/link/{link.name}", pos=[0, 0, 0])
@@ -312,7 +335,7 @@ def _add_body_contents(spec: mujoco.MjSpec, body, obj: ObjectInputs | LinkInput,
 
 def build_spec(obj: LabeledObject, cfg: SceneConfig = SceneConfig()) -> mujoco.MjSpec:
     """The MjSpec of a scene around ``obj`` (uncompiled, for inspection or editing)."""
-    return _build_spec(object_inputs(obj, cfg.articulated), cfg)
+    return _build_spec(scene_object_inputs(obj, cfg), cfg)
 
 
 def _build_spec(obj: ObjectInputs, cfg: SceneConfig) -> mujoco.MjSpec:
@@ -359,7 +382,7 @@ def compile_model(obj: LabeledObject, cfg: SceneConfig = SceneConfig()) -> mujoc
     of ``cfg``.  Two LabeledObjects equal in all of these share one model;
     scenes never write to it except camera poses.
     """
-    inputs = object_inputs(obj, cfg.articulated)
+    inputs = scene_object_inputs(obj, cfg)
     key = model_key(inputs, cfg)
     model = _MODEL_CACHE.get(key)
     if model is None:

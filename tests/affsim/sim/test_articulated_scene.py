@@ -70,3 +70,23 @@ def test_an_articulated_scene_pickles_with_its_joint_state(microwave) -> None:
     scene.step(50)
     copy.step(50)
     assert np.array_equal(scene.data.qpos, copy.data.qpos)
+
+
+def test_appliance_bases_stand_fixed_where_placed_and_others_stay_free(microwave) -> None:
+    scene = Scene(microwave, ARTICULATED)
+    assert scene.object_joint is None and scene.object_mocap >= 0
+    scene.place_object(np.array([0.1, -0.2, 0.0]), 0.5)
+    xpos = scene.object_frame.xpos.copy()
+    assert np.allclose(xpos[:2], [0.1, -0.2], atol=1e-6)
+    m, d = scene.model, scene.data
+    base = scene.object_body
+    for _ in range(500):  # 1 s of a 200 N shove on the case
+        d.xfrc_applied[base, :3] = [200.0, 0.0, 0.0]
+        mujoco.mj_step(m, d)
+    assert np.allclose(scene.object_frame.xpos, xpos, atol=1e-9)
+    laptop = Scene(make_object("Laptop", 0), ARTICULATED)
+    assert laptop.object_joint is not None and laptop.model.joint("object/joint/lid") is not None
+    free = Scene(microwave, SceneConfig(articulated=True, fixed_base=()))
+    assert free.object_joint is not None
+    with pytest.raises(TypeError, match="fixed_base takes a tuple"):
+        SceneConfig(fixed_base="Microwave")

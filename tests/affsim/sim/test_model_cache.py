@@ -149,6 +149,7 @@ def test_every_object_input_and_config_field_changes_the_key() -> None:
         "pieces": replace(inputs, pieces=(moved, *inputs.pieces[1:])),
         "visuals": replace(inputs, visuals=inputs.visuals[::-1]),
         "links": replace(inputs, links=object_inputs(make_object("Microwave", 0), articulated=True).links),
+        "fixed": replace(inputs, fixed=True),
     }
     assert set(changed) == {f.name for f in fields(inputs)}, "a new field needs a case here"
     for name, other in changed.items():
@@ -159,6 +160,7 @@ def test_every_object_input_and_config_field_changes_the_key() -> None:
         replace(cfg, gripper=replace(cfg.gripper, max_opening=0.07)),
         replace(cfg, dynamics=replace(cfg.dynamics, finger_force=30.0)),
         replace(cfg, articulated=True),
+        replace(cfg, fixed_base=("Door",)),
     ]
     for other in configs:
         assert model_key(inputs, other) != base
