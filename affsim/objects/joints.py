@@ -25,6 +25,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from affsim.objects.shape import rotation, translation
+
 if TYPE_CHECKING:  # labeled imports this module
     from affsim.objects.labeled import LabeledObject
 
@@ -35,10 +37,9 @@ _TOL = 1e-9  # a value this far outside the range counts as at its end (rounding
 
 
 def _vector(name: str, v: object, joint: str) -> np.ndarray:
-    a = np.asarray(v, dtype=np.float64)
+    a = np.array(v, dtype=np.float64)  # a copy: the caller's array stays theirs
     if a.shape != (3,) or not np.all(np.isfinite(a)):
         raise ValueError(f"joint {joint!r}: {name} must be 3 finite numbers, got {v!r}")
-    a = a.copy()
     a.flags.writeable = False
     return a
 
@@ -116,17 +117,9 @@ class Joint:
     def transform(self, q: float) -> np.ndarray:
         """(4, 4) rigid motion of the link from ``value`` to ``q`` (object frame)."""
         d = self.clip_checked("q", q) - self.value
-        m = np.eye(4)
         if self.kind == "slide":
-            m[:3, 3] = d * self.axis
-            return m
-        # Rodrigues' rotation about the axis through the anchor
-        k = self.axis
-        kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-        r = np.eye(3) + math.sin(d) * kx + (1.0 - math.cos(d)) * (kx @ kx)
-        m[:3, :3] = r
-        m[:3, 3] = self.anchor - r @ self.anchor
-        return m
+            return translation(d * self.axis)
+        return translation(self.anchor) @ rotation(self.axis, d) @ translation(-self.anchor)
 
     def translated(self, offset: np.ndarray) -> Joint:
         """The same joint on an object shifted by ``offset`` (3,)."""

@@ -188,9 +188,9 @@ class Scene:
             [g for g in range(m.ngeom) if m.geom(g).name.startswith("gripper/")], dtype=np.int64
         )
         d = self.data
-        fixed = OBJECT_ANCHOR in {m.body(b).name for b in range(m.nbody)}
-        self.object_joint = None if fixed else d.joint(OBJECT_JOINT)
-        self.object_mocap = int(m.body_mocapid[m.body(OBJECT_ANCHOR).id]) if fixed else -1
+        anchor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, OBJECT_ANCHOR)  # -1: a free object
+        self.object_joint = None if anchor >= 0 else d.joint(OBJECT_JOINT)
+        self.object_mocap = int(m.body_mocapid[anchor]) if anchor >= 0 else -1
         self.hand_joint = d.joint(HAND_JOINT)
         self.object_frame = d.body(OBJECT)
         self.hand_frame = d.body(grip.HAND)
