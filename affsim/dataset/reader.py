@@ -327,18 +327,23 @@ class RopsDataset(_Base):
                 for view in _views_of(arrays, self.views):
                     pids = _view_arrays(arrays, row, view)[3]
                     counts = np.bincount(pids.astype(np.int64), minlength=len(names))
+                    # The numbered parts of one kind (a cabinet's door_0, door_1) are
+                    # one referring target: "the door of the cabinet", all its doors.
+                    kinds: dict[str, list[int]] = {}
                     for pid, name in enumerate(names):
-                        if counts[pid] >= MIN_REGION_POINTS:
-                            self._index.append((sh["path"], row, view, sh["category"], pid, name))
+                        kinds.setdefault(instructions.part_kind(name), []).append(pid)
+                    for kind, members in kinds.items():
+                        if counts[members].sum() >= MIN_REGION_POINTS:
+                            self._index.append((sh["path"], row, view, sh["category"], tuple(members), kind))
 
     def __getitem__(self, i: int) -> RopsItem:
-        path, row, view, cat, pid, name = self._index[i]
+        path, row, view, cat, members, name = self._index[i]
         arrays = self._cache.get(path)
         points, labels, _, pids = _view_arrays(arrays, row, view)
         pool = instructions.part_expressions(cat, name)
         return RopsItem(
             points=points,
-            mask=pids == pid,
+            mask=np.isin(pids, members),
             expression=instructions.choose(pool, self._rng(i), index=i),
             category=cat,
             part=name,

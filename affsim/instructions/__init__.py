@@ -48,6 +48,7 @@ __all__ = [
     "choose",
     "instructions",
     "part_expressions",
+    "part_kind",
     "question_bank",
 ]
 
@@ -236,6 +237,11 @@ def choose(pool: tuple[str, ...], rng: np.random.Generator | None, index: int = 
     if rng is None:
         return pool[index % len(pool)]
     return pool[int(rng.integers(len(pool)))]
+
+
+def part_kind(part: str) -> str:
+    """A part's name without its number: ``door_handle_1`` -> ``door_handle`` (``handle`` stays)."""
+    return re.sub(r"_\d+$", "", part)
 
 
 def part_expressions(category: str, part: str) -> tuple[str, ...]:

@@ -1,10 +1,15 @@
 """Refrigerator: an insulated cabinet of one or two compartments behind hinged doors.
 
-Parts: doors (open), handles (open), liner, shelves, crisper and door bins (contain),
-body (insulated walls, mullion, feet, hinges; no affordance).
+Parts: per door ``door_<k>`` (open), its pull ``door_handle_<k>`` (open) and the bins on
+its inside ``door_bins_<k>`` (contain), k = 0 and, with two compartments, 1; liner,
+shelves and crisper (contain); body (insulated walls, mullion, feet, hinges; no affordance).
 Variants: layout ``single`` door (mini fridge to tall larder), ``top-freezer``,
 ``bottom-freezer`` or ``side-by-side``; ``bar`` or ``edge`` handles; doors ``closed`` or
 some swung ``open``.  The front faces -y.
+
+Joints: each door is a hinge ``door_<k>`` about the vertical line of its hinge edge on the
+cabinet's front plane, carrying its handle and bins; range :data:`DOOR_RANGE`, value the
+drawn swing, rest 0 (shut).  Door 0 is the left one (side-by-side) or the lower one.
 """
 
 from __future__ import annotations
@@ -13,10 +18,13 @@ import numpy as np
 
 from affsim.objects import geometry as g
 from affsim.objects.family import Family, PartSpec
+from affsim.objects.joints import Joint
 
 LAYOUTS = ("single", "top-freezer", "bottom-freezer", "side-by-side")
 HANDLES = ("bar", "edge")
 DOORS = ("closed", "open")
+DOOR_RANGE = (0.0, 1.9)  # rad: shut to the widest drawn swing (109 degrees)
+MAX_DOORS = 2  # compartments, each behind its own door
 # (height range, width range) per layout, metres
 SIZES = {
     "single": ((0.8, 1.85), (0.48, 0.65)),
@@ -117,7 +125,8 @@ def build(rng: np.random.Generator):
         fresh_low = layout == "top-freezer"
         comps = [(*lower, fresh_low), (*upper, not fresh_low)]
 
-    liner, shelves, crisper, doors, handles, bins = [], [], [], [], [], []
+    liner, shelves, crisper = [], [], []
+    links, joints = {}, []  # door k's shapes by part name; its hinge
     for k, (lo, hi, dx0, dx1, dz0, dz1, hinge, fresh) in enumerate(comps):
         liner.append(g.open_front_liner(lo, hi, LINER))
         (cx0, _, cz0), (cx1, _, cz1) = lo, hi
@@ -149,12 +158,15 @@ def build(rng: np.random.Generator):
             door = [s.rotated((0, 0, 1), *turn) for s in door]
             door_bins = [s.rotated((0, 0, 1), *turn) for s in door_bins]
             pull = pull.rotated((0, 0, 1), *turn)
-        doors += door
-        bins += door_bins
-        handles.append(pull)
+        link = {f"door_{k}": g.union(door), f"door_handle_{k}": pull,
+                f"door_bins_{k}": g.union(door_bins)}
+        links.update(link)
+        # The door turned by hinge * angle about +z: opening is about hinge * z.
+        joints.append(Joint(f"door_{k}", "hinge", tuple(link), axis=(0.0, 0.0, float(hinge)),
+                            anchor=(xh, y0, 0.0), range=DOOR_RANGE, value=float(angles[k])))
 
     shapes = {"body": g.union(body), "liner": g.union(liner), "shelves": g.union(shelves),
-              "bins": g.union(bins), "doors": g.union(doors), "handles": g.union(handles)}
+              **links}
     if crisper:
         shapes["crisper"] = g.union(crisper)
     params = {
@@ -167,7 +179,11 @@ def build(rng: np.random.Generator):
         "door_angle_0": float(angles[0]),
         "door_angle_1": float(angles[1]) if len(comps) > 1 else 0.0,
     }
-    return shapes, params
+    return shapes, params, tuple(joints)
+
+
+def _per_door(kind: str, spec: PartSpec) -> dict[str, PartSpec]:
+    return {f"{kind}_{k}": spec for k in range(MAX_DOORS)}
 
 
 FAMILY = Family(
@@ -175,12 +191,12 @@ FAMILY = Family(
     parts={
         # Walls and doors are ~0.5 mm steel skins over foam; as 1.5 mm sheet boxes (the
         # minimum gauge) aluminium's density gives about the right mass.
-        "doors": PartSpec(("open",), "aluminium", "hinged compartment doors"),
-        "handles": PartSpec(("open",), "aluminium", "vertical bar or edge pulls"),
+        **_per_door("door", PartSpec(("open",), "aluminium", "hinged compartment door")),
+        **_per_door("door_handle", PartSpec(("open",), "aluminium", "vertical bar or edge pull")),
         "liner": PartSpec(("contain",), "plastic", "inner liner of each compartment"),
         "shelves": PartSpec(("contain",), "glass", "glass shelves"),
         "crisper": PartSpec(("contain",), "plastic", "crisper drawer at the bottom"),
-        "bins": PartSpec(("contain",), "plastic", "bins on the inside of the doors"),
+        **_per_door("door_bins", PartSpec(("contain",), "plastic", "bins inside the door")),
         "body": PartSpec((), "aluminium", "insulated walls, mullion, feet and hinge pins"),
     },
     size_range=(0.75, 1.95),

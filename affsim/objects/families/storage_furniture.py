@@ -1,14 +1,23 @@
 """StorageFurniture: a panel-built cabinet, wardrobe, dresser or bookcase.
 
-Parts: doors (open), drawers (open; the drawer fronts), handles (open), interior
-(contain; bottom, back panel, shelves and dividers), drawer_boxes (contain; the trays
-behind the fronts), carcass (none; sides and top), base (none; plinth or legs).
+Parts: per door ``door_<k>`` (open) and its ``door_handle_<k>`` (open); per drawer
+``drawer_<k>`` (open; the drawer front), its ``drawer_handle_<k>`` (open) and
+``drawer_box_<k>`` (contain; the tray behind the front); interior (contain; bottom,
+back panel, shelves and dividers), carcass (none; sides and top), base (none; plinth or
+legs).  Doors are numbered left to right, drawers row by row from the bottom, left to
+right in a row; an object has only the doors and drawers its front shows.
 Variants: the front is ``one-door``, ``two-doors``, ``drawers`` (a chest of drawers, one
 or two columns), ``doors-over-drawers`` or ``shelves-over-doors`` (open shelves above a
 cupboard); the base is a recessed ``plinth`` or four ``legs``; handles are ``bar`` or ``knob``.
 
 Frame: x across the front, y from the front (-y) to the back (+y), z up.  Doors and
 drawers are closed.
+
+Joints: each door is a hinge ``door_<k>`` about the vertical line of its hinge edge (the
+side away from its handle) on the carcass front plane, range :data:`DOOR_RANGE`; each
+drawer a slide ``drawer_<k>`` along -y (out of the front), range 0 to
+:data:`DRAWER_TRAVEL` of its box depth.  Each link carries its handle (and a drawer its
+box); all are built and rest at 0, shut.
 """
 
 from __future__ import annotations
@@ -17,6 +26,7 @@ import numpy as np
 
 from affsim.objects import geometry as g
 from affsim.objects.family import BuildResult, Family, PartSpec
+from affsim.objects.joints import Joint
 
 FRONTS = ("one-door", "two-doors", "drawers", "doors-over-drawers", "shelves-over-doors")
 BASES = ("plinth", "legs")
@@ -32,6 +42,10 @@ _SIZES = {
 }
 _GAP = 0.003  # between neighbouring fronts
 _BACK = 0.008  # hardboard back panel
+DOOR_RANGE = (0.0, 1.9)  # rad: shut to 109 degrees
+DRAWER_TRAVEL = 0.8  # share of a drawer box's depth it pulls out: the back stays in the runners
+MAX_DOORS = 2  # two-doors, doors-over-drawers, shelves-over-doors
+MAX_DRAWERS = 14  # a chest under 1.2 m at a 16 cm pitch has 7 rows, in 2 columns when wide
 
 
 def _handle(kind: str, centre: np.ndarray, along: str, length: float) -> g.Shape:
@@ -80,7 +94,8 @@ def build(rng: np.random.Generator) -> BuildResult:
         rng: the only source of randomness.
 
     Returns:
-        Shapes by part name, and every drawn parameter plus ``"variant"``.
+        Shapes by part name, every drawn parameter plus ``"variant"``, and the doors'
+        hinges and drawers' slides.
     """
     front = FRONTS[rng.integers(len(FRONTS))]
     base = BASES[rng.integers(len(BASES))]
@@ -110,7 +125,8 @@ def build(rng: np.random.Generator) -> BuildResult:
         g.box_between((xi0, yf, zb), (xi1, depth / 2, zi0)),
         g.box_between((xi0, yi1, zi0), (xi1, depth / 2, zi1)),
     ]
-    doors, drawers, boxes, handles = [], [], [], []
+    links: dict[str, g.Shape] = {}  # the doors' and drawers' shapes by part name
+    joints: list[Joint] = []
     y_face = -depth / 2  # outer face of every front
 
     def add_shelves(z0: float, z1: float) -> None:
@@ -122,16 +138,21 @@ def build(rng: np.random.Generator) -> BuildResult:
 
     def add_doors(z0: float, z1: float, count: int) -> None:
         for k, (x0, x1) in enumerate(_columns(-hw, hw, count, _GAP)):
-            doors.append(
-                g.box_between(
-                    (x0 + _GAP / 2, y_face, z0 + _GAP / 2),
-                    (x1 - _GAP / 2, yf + 0.001, z1 - _GAP / 2),
-                )
+            name = f"door_{k}"
+            links[name] = g.box_between(
+                (x0 + _GAP / 2, y_face, z0 + _GAP / 2),
+                (x1 - _GAP / 2, yf + 0.001, z1 - _GAP / 2),
             )
             # Handle by the free edge: the right edge of a single or left door, else the left.
-            x_h = x1 - 0.05 if (count == 1 or k == 0) else x0 + 0.05
+            left_hinge = count == 1 or k == 0
+            x_h = x1 - 0.05 if left_hinge else x0 + 0.05
             z_h = float(np.clip(1.0, z0 + 0.1 + bar_len / 2, z1 - 0.1 - bar_len / 2))
-            handles.append(_handle(handle, np.array([x_h, y_face, z_h]), "z", bar_len))
+            links[f"door_handle_{k}"] = _handle(handle, np.array([x_h, y_face, z_h]), "z", bar_len)
+            # Opening swings the free edge out to -y: about -z on a left hinge, +z on a right.
+            x_pin = x0 + _GAP / 2 if left_hinge else x1 - _GAP / 2
+            axis = (0.0, 0.0, -1.0 if left_hinge else 1.0)
+            link = (name, f"door_handle_{k}")
+            joints.append(Joint(name, "hinge", link, axis, (x_pin, yf, 0.0), DOOR_RANGE))
 
     def add_drawers(z0: float, z1: float) -> None:
         rows = max(1, round((z1 - z0) / drawer_pitch))
@@ -140,18 +161,23 @@ def build(rng: np.random.Generator) -> BuildResult:
         inner_x = _columns(xi0, xi1, cols, t)
         if cols == 2:
             interior.append(g.box_between((-t / 2, yf, z0), (t / 2, yi1 + 0.001, z1)))
+        if rows * cols > MAX_DRAWERS:  # a bug here: the part table has no row for the rest
+            raise ValueError(f"{rows * cols} drawers drawn, the part table has {MAX_DRAWERS}")
         for fz0, fz1 in _columns(z0, z1, rows, _GAP):
             for (fx0, fx1), (ix0, ix1) in zip(fronts_x, inner_x, strict=True):
-                drawers.append(
-                    g.box_between((fx0 + _GAP / 2, y_face, fz0), (fx1 - _GAP / 2, yf + 0.001, fz1))
-                )
-                bz0, bz1 = max(fz0 + 0.01, zi0 + 0.001), min(fz1 - 0.03, zi1 - 0.001)
-                boxes.append(
-                    _drawer_box(ix0 + 0.002, ix1 - 0.002, yf - 0.001, yi1 - 0.02, bz0, bz1)
+                k = sum(j.kind == "slide" for j in joints)
+                link = (f"drawer_{k}", f"drawer_handle_{k}", f"drawer_box_{k}")
+                links[link[0]] = g.box_between(
+                    (fx0 + _GAP / 2, y_face, fz0), (fx1 - _GAP / 2, yf + 0.001, fz1)
                 )
                 c = np.array([(fx0 + fx1) / 2, y_face, (fz0 + fz1) / 2])
                 length = min(bar_len, 0.6 * (fx1 - fx0))
-                handles.append(_handle(handle, c, "x", length))
+                links[link[1]] = _handle(handle, c, "x", length)
+                bz0, bz1 = max(fz0 + 0.01, zi0 + 0.001), min(fz1 - 0.03, zi1 - 0.001)
+                y_box0, y_box1 = yf - 0.001, yi1 - 0.02
+                links[link[2]] = _drawer_box(ix0 + 0.002, ix1 - 0.002, y_box0, y_box1, bz0, bz1)
+                travel = DRAWER_TRAVEL * (y_box1 - y_box0)
+                joints.append(Joint(link[0], "slide", link, (0.0, -1.0, 0.0), c, (0.0, travel)))
 
     z_split = zb + split * (height - zb)
     if front in ("one-door", "two-doors"):
@@ -198,11 +224,8 @@ def build(rng: np.random.Generator) -> BuildResult:
         "carcass": g.union(carcass),
         "interior": g.union(interior),
         "base": base_shape,
-        "handles": g.union(handles),
+        **links,
     }
-    for name, items in (("doors", doors), ("drawers", drawers), ("drawer_boxes", boxes)):
-        if items:
-            shapes[name] = g.union(items)
     params = {
         "variant": f"{front}/{base}/{handle}",
         "width": width,
@@ -216,17 +239,26 @@ def build(rng: np.random.Generator) -> BuildResult:
         "shelf_pitch": shelf_pitch,
         "drawer_pitch": drawer_pitch,
     }
-    return shapes, params
+    return shapes, params, tuple(joints)
+
+
+def _numbered(kind: str, count: int, spec: PartSpec) -> dict[str, PartSpec]:
+    return {f"{kind}_{k}": spec for k in range(count)}
 
 
 FAMILY = Family(
     category="StorageFurniture",
     parts={
-        "doors": PartSpec(("open",), "mdf", "hinged door leaves"),
-        "drawers": PartSpec(("open",), "mdf", "drawer fronts"),
-        "handles": PartSpec(("open",), "aluminium", "bar pulls or knobs"),
+        **_numbered("door", MAX_DOORS, PartSpec(("open",), "mdf", "hinged door leaf")),
+        **_numbered("drawer", MAX_DRAWERS, PartSpec(("open",), "mdf", "drawer front")),
+        **_numbered("door_handle", MAX_DOORS, PartSpec(("open",), "aluminium", "bar pull or knob")),
+        **_numbered(
+            "drawer_handle", MAX_DRAWERS, PartSpec(("open",), "aluminium", "bar pull or knob")
+        ),
         "interior": PartSpec(("contain",), "mdf", "bottom, back panel, shelves and dividers"),
-        "drawer_boxes": PartSpec(("contain",), "mdf", "trays behind the drawer fronts"),
+        **_numbered(
+            "drawer_box", MAX_DRAWERS, PartSpec(("contain",), "mdf", "tray behind the front")
+        ),
         "carcass": PartSpec((), "mdf", "side panels and top"),
         "base": PartSpec((), "wood", "recessed plinth or four legs"),
     },
