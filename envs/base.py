@@ -74,7 +74,7 @@ class EpisodeEnv(gym.Env[dict, np.ndarray]):
             )
         self.render_mode = render_mode
         self.config = EnvConfig.from_kwargs(self.config_task or self.task, kwargs)
-        self.scene_config = SceneConfig()
+        self.scene_config = self._scene_config()
         # objects=: a library, paths or instances (affsim.envs.objects); else procedural.
         pool = ObjectPool(self.config) if self.config.objects else None
         self._sampler = EpisodeSampler(
@@ -82,12 +82,20 @@ class EpisodeEnv(gym.Env[dict, np.ndarray]):
             pool,
             SceneCache(self.config.max_cached_scenes, self.scene_config),
             PointCloudSensor(self.config.camera_config()),
+            self._pose_joints if self.scene_config.articulated else None,
         )
         self.observation_space = self._observation_space()
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.action_dim,), dtype=np.float32)
         self._episode: Episode | None = None
         self._renderers: dict[str, RendererSlot] = {}  # fork-safe (affsim.sim.gl)
         warn_if_next_step(self)
+
+    def _scene_config(self) -> SceneConfig:
+        """The scenes this env builds (an articulated env simulates the joints)."""
+        return SceneConfig()
+
+    def _pose_joints(self, scene: Scene, affordance: str, rng: np.random.Generator) -> None:
+        """Set an articulated episode's joint values after placing (articulated envs)."""
 
     # ----------------------------------------------------------------- spaces
 

@@ -27,7 +27,7 @@ from affsim.sim.scene_model import MAX_CAMERAS, MAX_IMAGE_HEIGHT, MAX_IMAGE_WIDT
 from affsim.sim.sensors import MAX_DEPTH_NOISE, MAX_POINTS, SAMPLERS, CameraConfig
 from affsim.vocab import SPLITS
 
-TASKS = ("touch", "grasp")
+TASKS = ("touch", "grasp", "open", "push")
 SPLIT_OFFSETS = MappingProxyType({"train": 0, "val": 1_000_000, "test": 2_000_000})
 MAX_OBJECTS_PER_SPLIT = 1_000_000  # keeps the seed ranges of the splits disjoint
 TABLE_HALF_EXTENT = SceneConfig().table_size / 2  # m: the envs' table is [-h, h]^2
@@ -56,7 +56,24 @@ GRASP_PAIRS: MappingProxyType[str, tuple[str, ...]] = MappingProxyType(
         "Earphone": ("grasp",),
     }
 )
-TASK_PAIRS = MappingProxyType({"touch": TOUCH_PAIRS, "grasp": GRASP_PAIRS})
+# Open and pull: the categories whose asked region lies on a moving part
+# (affsim.objects.joints), pulled open by it (affsim/Open-v0).
+OPEN_PAIRS: MappingProxyType[str, tuple[str, ...]] = MappingProxyType(
+    {
+        "Dishwasher": ("open",),
+        "Door": ("open", "pull"),
+        "Microwave": ("open",),
+        "Refrigerator": ("open",),
+        "StorageFurniture": ("open",),
+    }
+)
+# Push: the parts 3D AffordanceNet labels pushable (a door's leaf), pushed on (affsim/Push-v0).
+PUSH_PAIRS: MappingProxyType[str, tuple[str, ...]] = MappingProxyType({"Door": ("push",)})
+TASK_PAIRS = MappingProxyType(
+    {"touch": TOUCH_PAIRS, "grasp": GRASP_PAIRS, "open": OPEN_PAIRS, "push": PUSH_PAIRS}
+)
+# The tasks that move a part of an articulated object (their scenes simulate the joints).
+ARTICULATED_TASKS = ("open", "push")
 
 
 def _names(value: Any, field: str) -> tuple[str, ...]:
@@ -97,7 +114,7 @@ MAX_REDRAWS = 20
 class EnvConfig:
     """Keyword arguments of affsim/Touch-v0 and affsim/Grasp-v0 (all JSON-serialisable)."""
 
-    task: str = "grasp"  # "touch" or "grasp"; set by the env class, not by users
+    task: str = "grasp"  # "touch", "grasp", "open" or "push"; set by the env class, not by users
     # Objects to draw instead of the procedural ones: a library folder (affsim import),
     # a list of library or object folders, or (Python only, not JSON) LabeledObject
     # instances; () = the procedural objects.  See affsim.envs.objects.

@@ -105,11 +105,16 @@ class SceneCache:
 
 
 def place_and_observe(
-    scene: Scene, rng: np.random.Generator, placement_range: float, sensor: PointCloudSensor
+    scene: Scene,
+    rng: np.random.Generator,
+    placement_range: float,
+    sensor: PointCloudSensor,
+    pose_joints: Callable[[Scene, np.random.Generator], None] | None = None,
 ) -> tuple[np.ndarray, float, PointCloud]:
     """Place the object at a random pose and observe it: (position (3,), yaw, cloud).
 
     The draws, in order: the origin's xy in ``[-r, r]^2``, the yaw in ``[0, 2 pi)``,
+    ``pose_joints``' (an articulated episode's joint values, set after placing),
     then the sensor's (viewpoints, resampling).
     """
     r = placement_range
@@ -117,6 +122,8 @@ def place_and_observe(
     yaw = float(rng.uniform(0.0, 2.0 * np.pi))
     position = np.array([xy[0], xy[1], 0.0])
     scene.place_object(position, yaw)
+    if pose_joints is not None:
+        pose_joints(scene, rng)
     return position, yaw, sensor.observe(scene, rng)
 
 
@@ -197,6 +204,9 @@ class EpisodeSampler:
         objects: the ``objects=`` pool, or None for the procedural objects.
         cache: where scenes are kept between episodes.
         sensor: the point-cloud sensor (also posing the camera of ``rgb``/``depth``).
+        pose_joints: sets an articulated episode's joint values once the
+            object is placed, ``pose_joints(scene, affordance, rng)``; None
+            leaves them as placed.
     """
 
     def __init__(
@@ -205,8 +215,10 @@ class EpisodeSampler:
         objects: ObjectPool | None,
         cache: SceneCache,
         sensor: PointCloudSensor,
+        pose_joints: Callable[[Scene, str, np.random.Generator], None] | None = None,
     ) -> None:
         self.config = config
+        self.pose_joints = pose_joints
         self.pool = objects
         self.cache = cache
         self.sensor = sensor
@@ -312,7 +324,10 @@ class EpisodeSampler:
             category, affordance, k, obj_seed, question, item = self.draw(rng, options)
             entry = self.entry(category, obj_seed, item)
             scene = entry.scene
-            position, yaw, cloud = place_and_observe(scene, rng, cfg.placement_range, self.sensor)
+            pose = None
+            if self.pose_joints is not None:
+                pose = lambda sc, g, a=affordance: self.pose_joints(sc, a, g)  # noqa: E731
+            position, yaw, cloud = place_and_observe(scene, rng, cfg.placement_range, self.sensor, pose)
             shown = region_points(cloud, affordance)
             if shown >= cfg.min_region_points or redraws == MAX_REDRAWS:
                 break

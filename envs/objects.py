@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from affsim import vocab
-from affsim.envs.config import GRASP_PAIRS, TASK_PAIRS, EnvConfig
+from affsim.envs.config import ARTICULATED_TASKS, GRASP_PAIRS, TASK_PAIRS, EnvConfig
 from affsim.library import LIBRARY_FILE, OBJECT_FILE, read_library, read_object
 from affsim.objects import LabeledObject
 
@@ -77,6 +77,12 @@ def load_objects(spec: Sequence[str | LabeledObject]) -> list[tuple[str, Labeled
 def task_affordances(task: str, obj: LabeledObject) -> tuple[str, ...]:
     """The affordances of ``obj`` a ``task`` episode may ask, vocab order."""
     table = TASK_PAIRS[task]
+    if task in ARTICULATED_TASKS:
+        # Only what lies on a moving part can be opened, pulled or pushed.
+        moving = {p for j in obj.joints for p in j.parts}
+        on_links = {a for p in obj.parts if p.name in moving for a in p.affordances}
+        allowed = set(table.get(vocab.canonical_category(obj.category), ())) if vocab.is_known_category(obj.category) else {"open", "pull", "push"}
+        return tuple(a for a in obj.affordances if a in allowed & on_links)
     if vocab.is_known_category(obj.category):
         allowed = set(table.get(vocab.canonical_category(obj.category), ()))
     else:

@@ -42,6 +42,7 @@ from affsim.envs.actions import (
 )
 from affsim.envs.predictor import InformedPredictor, Predictor, check_scores, is_informed
 from affsim.sim.grasp_pose import GripperSpec
+from affsim.sim.handle_planner import HandlePlannerConfig, plan_handle_grasps
 from affsim.sim.planner import GraspPlannerConfig, TouchPlannerConfig, plan_grasps, plan_touch
 
 # Mixed into each episode's policy seed so that the policy's draws are not the
@@ -72,11 +73,16 @@ class PlanInfo:
     quality: float
 
 
+# What each one-step task's action is: a probe stroke or a grasp pose (Open-v0
+# grasps a handle, then pulls; Push-v0 strokes, then pushes on).
+ACTION_KIND = MappingProxyType({"touch": "touch", "grasp": "grasp", "open": "grasp", "push": "touch"})
+
+
 def _task(env: gym.Env) -> tuple[str, float]:
     base = env.unwrapped
     task = getattr(base, "task", None)
-    if task not in ("touch", "grasp"):
-        raise TypeError(f"expected an affsim env (Touch or Grasp), got {type(base).__name__}")
+    if task not in ACTION_KIND:
+        raise TypeError(f"expected a one-step affsim env (Touch, Grasp, Open or Push), got {type(base).__name__}")
     return task, float(base.scene_config.gripper.max_opening)
 
 
@@ -100,7 +106,7 @@ class RandomPolicy:
     def __call__(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:
         point = self.rng.uniform(-1.0, 1.0, size=3)
         direction = unit(self.rng.normal(size=3))
-        if self.task == "touch":
+        if ACTION_KIND[self.task] == "touch":
             return np.concatenate([point, direction]).astype(np.float32)
         yaw_width = self.rng.uniform(-1.0, 1.0, size=2)
         return np.concatenate([point, direction, yaw_width]).astype(np.float32)
@@ -116,6 +122,7 @@ class _PlannerPolicy:
         *,
         grasp_config: GraspPlannerConfig | None = None,
         touch_config: TouchPlannerConfig | None = None,
+        handle_config: HandlePlannerConfig | None = None,
     ) -> None:
         self.task, self.max_opening = _task(env)
         base = env.unwrapped
@@ -125,6 +132,7 @@ class _PlannerPolicy:
         self.rng = np.random.default_rng(seed)
         self.grasp_config = grasp_config or GraspPlannerConfig()
         self.touch_config = touch_config or TouchPlannerConfig()
+        self.handle_config = handle_config or HandlePlannerConfig()
         self.last = PlanInfo(False, 0, float("nan"))
 
     def seed_episode(self, episode_seed: int) -> None:
@@ -146,7 +154,7 @@ class _PlannerPolicy:
         ws = Workspace.from_points(points)
         vps = info.get("camera_positions")
         n_region = int((s >= 0.5).sum())
-        if self.task == "touch":
+        if ACTION_KIND[self.task] == "touch":
             cand = plan_touch(
                 points,
                 s,
@@ -161,9 +169,14 @@ class _PlannerPolicy:
                 return self._fallback(points, s, ws)
             self.last = PlanInfo(True, n_region, cand.quality)
             return encode_touch(cand.point, cand.direction, ws)
-        cands = plan_grasps(
-            points, s, spec=self.spec, rng=self.rng, viewpoints=vps, config=self.grasp_config
-        )
+        if self.task == "open":  # a handle to pull, approached into its face
+            cands = plan_handle_grasps(
+                points, s, spec=self.spec, rng=self.rng, viewpoints=vps, config=self.handle_config
+            )
+        else:
+            cands = plan_grasps(
+                points, s, spec=self.spec, rng=self.rng, viewpoints=vps, config=self.grasp_config
+            )
         if not cands:
             self.last = PlanInfo(False, n_region, float("nan"))
             return self._fallback(points, s, ws)
@@ -173,7 +186,7 @@ class _PlannerPolicy:
     def _fallback(self, points: np.ndarray, s: np.ndarray, ws: Workspace) -> np.ndarray:
         # Nothing plannable: aim straight down at the best-scoring point, hand wide open.
         target = points[int(np.argmax(s))].astype(np.float64)
-        if self.task == "touch":
+        if ACTION_KIND[self.task] == "touch":
             return encode_touch(target, np.array([0.0, 0.0, -1.0]), ws)
         u = np.clip(ws.to_normalised(target), -1.0, 1.0)
         return np.concatenate([u, [0.0, 0.0, -1.0], [0.0, 1.0]]).astype(np.float32)

@@ -69,6 +69,8 @@ ENVS: Mapping[str, EnvEntry] = MappingProxyType(
         "affsim/GraspControl-v0": EnvEntry(_CONTROL, max_episode_steps=50),
         "affsim/Touch-v1": EnvEntry("affsim.envs.touch:TouchEnv", kwargs=_V1),
         "affsim/Grasp-v1": EnvEntry("affsim.envs.grasp:GraspEnv", kwargs=_V1),
+        "affsim/Open-v0": EnvEntry("affsim.envs.articulated:OpenEnv", kwargs=_V1),
+        "affsim/Push-v0": EnvEntry("affsim.envs.articulated:PushEnv", kwargs=_V1),
         "affsim/GraspControl-v1": EnvEntry(
             _CONTROL, max_episode_steps=50, kwargs=MappingProxyType({**_V1, "squeeze": True})
         ),

@@ -60,6 +60,9 @@ class Joint:
         rest: where the joint sits when nothing holds it (closed), in range.
         damping: N m s/rad or N s/m.
         friction: N m or N (dry friction loss).
+        counterbalanced: springs carry the link's weight, as a drop-down
+            dishwasher door's do, so it stays where it is left (a scene
+            gravity-compensates the link); a lid without them falls shut.
     """
 
     name: str
@@ -72,6 +75,7 @@ class Joint:
     rest: float = 0.0
     damping: float = 0.5
     friction: float = 0.05
+    counterbalanced: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -104,6 +108,8 @@ class Joint:
             if not math.isfinite(v) or v < 0:
                 raise ValueError(f"joint {self.name!r}: {field_name} must be >= 0, got {v!r}")
             object.__setattr__(self, field_name, v)
+        if not isinstance(self.counterbalanced, bool):
+            raise TypeError(f"joint {self.name!r}: counterbalanced must be a bool, got {self.counterbalanced!r}")
 
     def clip_checked(self, what: str, q: float) -> float:
         """``q`` as a float inside the range (rounding at the ends forgiven), else a ValueError."""

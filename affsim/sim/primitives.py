@@ -117,8 +117,8 @@ def finger_contacts(scene: Scene) -> tuple[Contact, ...]:
     return scene.finger_contacts()
 
 
-class _Runner:
-    """Steps the scene, records the trajectory, stops at a blow-up."""
+class StepRunner:
+    """Steps the scene, records the trajectory, stops at a blow-up (shared by the primitives)."""
 
     def __init__(self, scene: Scene, every: int, on_sample=None) -> None:
         self.scene, self.every, self.blowup = scene, every, ""
@@ -197,7 +197,7 @@ def grasp(
     scene.reset_hand(pre, quat, opening)
     mujoco.mj_forward(m, d)
     com0 = scene.object_com()
-    run = _Runner(scene, cfg.record_every, on_sample)
+    run = StepRunner(scene, cfg.record_every, on_sample)
     phase = "approach"
     ok = run.run(steps(cfg.approach_time), lambda u: pre + u * (target - pre))
     contacts: tuple[Contact, ...] = ()
@@ -288,7 +288,7 @@ def touch(
     radius = float(m.geom_size[scene.probe_tip][0])
     scene.park_tools()
     # Orient the probe so its shaft trails behind the tip.
-    scene.set_probe_pose(quat=mat_to_quat(_frame_z(u)))
+    scene.set_probe_pose(quat=mat_to_quat(frame_z(u)))
 
     def contact_at(s: float):
         scene.set_probe_pose(p0 + s * u)
@@ -299,7 +299,9 @@ def touch(
             if scene.probe_tip in (g1, g2):
                 other = g2 if g1 == scene.probe_tip else g1
                 return other, c.pos.copy()
-        return None
+        # MuJoCo makes no contact between two static bodies: a fixed base's (and
+        # the mocap probe's); find the tip's overlap with the base by distance.
+        return _static_base_contact(scene)
 
     table_s = _table_entry(scene, p0, u, radius)
     blocked = BELOW_TABLE if p0[2] < scene.table_top + radius else ""
@@ -343,6 +345,25 @@ def touch(
     p = scene.obj.parts[part]
     c = Contact(found[1], part, p.name, tuple(sorted(p.affordances)), -1)
     return TouchResult(not blocked, c, False, hi, blowup, blocked)
+
+
+def _static_base_contact(scene: Scene) -> tuple[int, np.ndarray] | None:
+    """(geom, position) of the first fixed-base collision geom the probe tip overlaps, or None.
+
+    Only scenes with a fixed base (``Scene.fixed_geoms`` not empty) have any;
+    a geom is tested only when its bounding sphere reaches the tip's.
+    """
+    geoms = scene.fixed_geoms
+    if not len(geoms):
+        return None
+    m, d, tip = scene.model, scene.data, scene.probe_tip
+    gap = np.linalg.norm(d.geom_xpos[geoms] - d.geom_xpos[tip], axis=1)
+    near = geoms[gap <= m.geom_rbound[geoms] + m.geom_rbound[tip]]
+    fromto = np.zeros(6)
+    for g in near:
+        if mujoco.mj_geomDistance(m, d, tip, int(g), 0.0, fromto) < 0:
+            return int(g), fromto[3:].copy()
+    return None
 
 
 def _table_entry(scene: Scene, p0: np.ndarray, u: np.ndarray, radius: float) -> float:
@@ -420,7 +441,8 @@ def _smooth_path(a: np.ndarray, b: np.ndarray):
     return lambda u: a + (3 * u**2 - 2 * u**3) * (b - a)
 
 
-def _frame_z(z: np.ndarray) -> np.ndarray:
+def frame_z(z: np.ndarray) -> np.ndarray:
+    """(3, 3) a rotation whose z column is the unit vector ``z`` (the probe's frame along a stroke)."""
     helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     x = np.cross(helper, z)
     x /= np.linalg.norm(x)

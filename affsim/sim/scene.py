@@ -144,7 +144,8 @@ class Scene:
             hand's free joints (``qpos`` (7,): position, then quaternion w x y z;
             ``qvel`` (6,)); ``object_joint`` is None for a fixed base
             (``SceneConfig.fixed_base``), held by the mocap body ``object_mocap``
-            (its index in ``data.mocap_pos``; -1 for a free object).
+            (its index in ``data.mocap_pos``; -1 for a free object), whose
+            collision geoms are ``fixed_geoms`` (empty for a free object).
         object_frame, hand_frame: ``data.body`` views of the object and the hand
             (``xpos``, ``xquat``, ``xmat``, ``xipos``: the centre of mass).
         finger_joints: ``data.joint`` views of the two finger slides
@@ -191,7 +192,15 @@ class Scene:
         anchor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, OBJECT_ANCHOR)  # -1: a free object
         self.object_joint = None if anchor >= 0 else d.joint(OBJECT_JOINT)
         self.object_mocap = int(m.body_mocapid[anchor]) if anchor >= 0 else -1
+        # A fixed base's collision geoms: static, like the probe, so MuJoCo never
+        # reports their contacts with it (the touch sweep tests them by distance).
+        self.fixed_geoms = (
+            np.flatnonzero((self.geom_part >= 0) & ~self.visual_geom & (m.geom_bodyid == self.object_body))
+            if anchor >= 0
+            else np.zeros(0, dtype=np.int64)
+        )
         self.hand_joint = d.joint(HAND_JOINT)
+        self.weld = m.equality(grip.WELD).id  # the hand's weld to its mocap body (d.eq_active)
         self.object_frame = d.body(OBJECT)
         self.hand_frame = d.body(grip.HAND)
         self.finger_joints = tuple(d.joint(j) for j in grip.FINGER_JOINTS)

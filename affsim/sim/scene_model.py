@@ -166,6 +166,7 @@ class LinkInput:
             (:class:`affsim.objects.joints.Joint`), object frame.
         ref: the joint value the link's meshes are at (MuJoCo's ``ref``, and
             the value a reset starts from).
+        counterbalanced: the link is gravity-compensated (its springs carry it).
         mass, com, inertia, pieces, visuals: as :class:`ObjectInputs`, the link's alone.
     """
 
@@ -182,6 +183,7 @@ class LinkInput:
     inertia: np.ndarray
     pieces: tuple[MeshInput, ...]
     visuals: tuple[MeshInput, ...]
+    counterbalanced: bool = False
 
 
 def _mesh_input(name: str, mesh: trimesh.Trimesh, friction: float | None = None) -> MeshInput:
@@ -228,7 +230,9 @@ def object_inputs(obj: LabeledObject, articulated: bool = False, fixed: bool = F
         m, c, i, lp, lv = _body_inputs(obj, [p for p in obj.parts if moving.get(p.name) is j])
         axis, anchor = _frozen(j.axis), _frozen(j.anchor)
         links.append(
-            LinkInput(j.name, j.kind, axis, anchor, j.range, j.value, j.damping, j.friction, m, c, i, lp, lv)
+            LinkInput(
+                j.name, j.kind, axis, anchor, j.range, j.value, j.damping, j.friction, m, c, i, lp, lv, j.counterbalanced
+            )
         )
     return ObjectInputs(
         model_name=f"affsim_{obj.category}_{obj.seed}",
@@ -260,7 +264,9 @@ def _add_object(spec: mujoco.MjSpec, obj: ObjectInputs, cfg: SceneConfig) -> Non
         body.add_freejoint(name=f"{OBJECT}/free")
     _add_body_contents(spec, body, obj, cfg)
     for link in obj.links:
-        child = body.add_body(name=f"{OBJECT}/link/{link.name}", pos=[0, 0, 0])
+        child = body.add_body(
+            name=f"{OBJECT}/link/{link.name}", pos=[0, 0, 0], gravcomp=1.0 if link.counterbalanced else 0.0
+        )
         # MjSpec reads joint ranges and refs in the compiler's angle unit (degrees by default)
         unit = 180.0 / np.pi if link.kind == "hinge" and spec.compiler.degree else 1.0
         child.add_joint(

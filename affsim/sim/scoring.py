@@ -66,3 +66,31 @@ def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, flo
     centre = (p + z * z / (2 * n)) / denom
     half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
     return float(max(0.0, centre - half)), float(min(1.0, centre + half))
+
+
+# Motion an articulated task needs (affsim/Open-v0, affsim/Push-v0): a hinge's
+# in radians, a slide's in metres, at most half the joint's range.
+OPEN_MOTION = {"hinge": float(np.deg2rad(30.0)), "slide": 0.15}
+PUSH_MOTION = {"hinge": float(np.deg2rad(10.0)), "slide": 0.05}
+
+
+def required_motion(kind: str, joint_range: tuple[float, float], table: dict[str, float]) -> float:
+    """How far a joint of ``kind`` must move to count: ``table[kind]``, or half its range if smaller."""
+    if kind not in table:
+        raise ValueError(f"joint kind must be one of {sorted(table)}, got {kind!r}")
+    lo, hi = joint_range
+    return float(min(table[kind], 0.5 * (hi - lo)))
+
+
+def joint_motion(
+    before: dict[str, float], after: dict[str, float], names: tuple[str, ...], *, opening_only: bool
+) -> tuple[str, float]:
+    """(the joint of ``names`` that moved most, its motion): ``after - before`` when
+    ``opening_only`` (positive opens), else its magnitude.  ("", 0.0) for no names."""
+    best, moved = "", -np.inf
+    for name in names:
+        d = after[name] - before[name]
+        d = d if opening_only else abs(d)
+        if d > moved:
+            best, moved = name, d
+    return (best, float(moved)) if best else ("", 0.0)

@@ -10,10 +10,21 @@ from affsim import envs  # noqa: F401  (registers the ids)
 ENV_IDS = ("affsim/Touch-v0", "affsim/Grasp-v0")
 # Mug and Knife have both tasks; one camera keeps check_env's dozen resets cheap.
 SMALL = {"categories": ["Mug", "Knife"], "n_points": 512, "n_cameras": 1}
+# The articulated ids' own: a microwave's door and a door's leaf show enough
+# points at 512 (a door's handle would not, and redraw every reset).
+SMALL_ARTICULATED = {
+    "affsim/Open-v0": {"categories": ["Microwave"], "n_points": 512, "n_cameras": 1},
+    "affsim/Push-v0": {"categories": ["Door"], "n_points": 512, "n_cameras": 1},
+}
+
+
+def small(env_id: str) -> dict:
+    """The small settings of ``env_id``."""
+    return SMALL_ARTICULATED.get(env_id, SMALL)
 
 
 def make(env_id: str, **kwargs) -> gym.Env:
-    return gym.make(env_id, **{**SMALL, **kwargs})
+    return gym.make(env_id, **{**small(env_id), **kwargs})
 
 
 class TopOfCategory:

@@ -20,7 +20,7 @@ from gymnasium.utils.env_checker import check_env, data_equivalence
 
 from affsim.envs import ENV_IDS
 from affsim.envs.registration import ENVS, ONE_STEP_ENV_IDS
-from tests.envs.helpers import SMALL, make
+from tests.envs.helpers import make, small
 from tests.helpers import sweep
 
 # Touch-v0 and Grasp-v0 in the fast tier, every other id in the full suite.
@@ -58,7 +58,7 @@ def test_module_prefix_registers_without_import() -> None:
 def test_spec_kwargs_are_json(env_id: str) -> None:
     env = make(env_id, elevation=[30, 60])
     spec = EnvSpec.from_json(env.spec.to_json())
-    assert spec.kwargs["categories"] == ["Mug", "Knife"]
+    assert spec.kwargs["categories"] == small(env_id)["categories"]
     assert type(spec.make().unwrapped) is type(env.unwrapped)
 
 
@@ -112,7 +112,7 @@ def test_observation_and_info(env_id: str) -> None:
     assert obs["rgb"].shape == (240, 320, 3) and obs["rgb"].dtype == np.uint8
     assert obs["depth"].shape == (240, 320) and obs["normals"].shape == (512, 3)
     assert isinstance(obs["instruction"], str) and obs["instruction"] == info["question"]
-    assert info["category"] in SMALL["categories"]
+    assert info["category"] in small(env_id)["categories"]
     assert info["gt_mask"].shape == (512,) and info["gt_mask"].dtype == bool
     assert 0 < info["gt_mask"].sum() < 512
     assert set(info["region_parts"]) <= set(info["part_names"])

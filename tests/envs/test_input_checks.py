@@ -10,6 +10,7 @@ import pytest
 
 from affsim.envs import ENV_IDS
 from affsim.envs.grasp_control_config import ControlConfig
+from tests.envs.helpers import SMALL_ARTICULATED
 
 ALL_IDS = ENV_IDS  # every registered id (importing affsim.envs registers them)
 
@@ -85,6 +86,11 @@ def test_the_widest_placement_keeps_the_object_on_the_table() -> None:
 SMALL = {"categories": ["Mug"], "n_points": 256, "n_cameras": 1}
 
 
+def small(env_id: str) -> dict:
+    """SMALL, or an articulated id's own small settings (their categories have no mugs)."""
+    return {**SMALL_ARTICULATED[env_id], "n_points": 256} if env_id in SMALL_ARTICULATED else SMALL
+
+
 @pytest.mark.parametrize("env_id", ALL_IDS)
 @pytest.mark.parametrize(
     ("kwargs", "error", "match"),
@@ -135,7 +141,7 @@ def test_good_kwargs_are_normalised_to_plain_types() -> None:
 
 @pytest.mark.parametrize("env_id", ALL_IDS)
 def test_actions_must_have_exactly_the_space_shape(env_id: str) -> None:
-    env = gym.make(env_id, **SMALL).unwrapped
+    env = gym.make(env_id, **small(env_id)).unwrapped
     env.reset(seed=0)
     (d,) = env.action_space.shape
     for shape in ((1, d), (d, 1), (d + 1,), ()):
@@ -178,8 +184,10 @@ def test_decoding_refuses_a_reshaped_action() -> None:
 def test_bad_reset_options_name_the_option(
     env_id: str, options: dict, error: type, match: str
 ) -> None:
-    env = gym.make(env_id, **SMALL, objects_per_split=10).unwrapped
-    with pytest.raises(error, match=match):
+    settings = small(env_id)
+    env = gym.make(env_id, **settings, objects_per_split=10).unwrapped
+    # The messages name the env's own categories (Mug here, a microwave on Open-v0).
+    with pytest.raises(error, match=match.replace("Mug", settings["categories"][0])):
         env.reset(seed=0, options=options)
 
 

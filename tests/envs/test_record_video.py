@@ -10,19 +10,20 @@ import pytest
 from gymnasium.wrappers import RecordVideo
 
 from affsim.envs.registration import ENV_IDS
+from tests.envs.helpers import small
 from tests.helpers import sweep
 
 pytest.importorskip("moviepy", reason="the video extra (pip install -e '.[video]')")
 iio = pytest.importorskip("imageio.v3")
 
-SMALL = {"categories": ["Mug"], "n_points": 256, "n_cameras": 1}
 W, H = 160, 120  # even sizes: the H.264 encoder needs them
 
 
 @pytest.mark.subprocess
 @pytest.mark.parametrize("env_id", sweep(ENV_IDS))  # Touch-v0 fast, the rest slow
 def test_record_video_writes_a_readable_clip(env_id: str, tmp_path: Path) -> None:
-    env = gym.make(env_id, render_mode="rgb_array", render_width=W, render_height=H, **SMALL)
+    settings = {**small(env_id), "n_points": 256}
+    env = gym.make(env_id, render_mode="rgb_array", render_width=W, render_height=H, **settings)
     env = RecordVideo(
         env, str(tmp_path / "videos"), episode_trigger=lambda episode: True, disable_logger=True
     )

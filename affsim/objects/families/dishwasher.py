@@ -168,7 +168,7 @@ def build(rng: np.random.Generator):
     shapes.update(swing)
     # The door drops by +angle about +x through its bottom edge, carrying handle and controls.
     door_joint = Joint("door", "hinge", tuple(swing), axis=(1.0, 0.0, 0.0), anchor=hinge,
-                       range=DOOR_RANGE, value=angle)
+                       range=DOOR_RANGE, value=angle, counterbalanced=True)
     return shapes, params, (door_joint,)
 
 
