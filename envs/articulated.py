@@ -30,7 +30,7 @@ from affsim.objects.joints import Joint
 from affsim.objects.labeled import LabeledObject
 from affsim.sim.articulated import PullConfig, PushConfig, pull, push
 from affsim.sim.grasp_pose import GraspPose
-from affsim.sim.links import joint_values, set_joint_values
+from affsim.sim.links import joint_values, set_joint_values, sim_joint_name
 from affsim.sim.scene import Contact, Scene, SceneConfig
 from affsim.sim.scoring import OPEN_MOTION, PUSH_MOTION, joint_motion, required_motion
 
@@ -45,6 +45,36 @@ def region_joints(obj: LabeledObject, affordance: str) -> tuple[Joint, ...]:
     """The joints whose link carries a part with ``affordance`` (the joints an episode scores)."""
     carrying = {p.name for p in obj.parts if affordance in p.affordances}
     return tuple(j for j in obj.joints if carrying & set(j.parts))
+
+
+def has_handle(joint: Joint) -> bool:
+    """Whether a part named as a handle moves with ``joint``'s link (there is something to pull)."""
+    return any("handle" in p for p in joint.parts)
+
+
+def pull_side_mask(scene: Scene, cloud, gt_mask: np.ndarray, affordance: str) -> np.ndarray:
+    """(N,) the region's points that stand toward where their link opens (ground truth).
+
+    A point ``p`` of a link is on its pull side when ``(p - c) . v(p) > 0``, with
+    ``c`` the link's centre of mass and ``v(p)`` the velocity of ``p`` as the
+    joint opens: a door's handle on the face it swings toward, a drawer's
+    front.  Only the oracle reads it (a door has handles on both faces, and
+    only one of them opens it by a pull); a model-guided policy never does.
+    """
+    d = scene.data
+    out = np.zeros(len(gt_mask), dtype=bool)
+    names = scene.obj.part_names
+    pts = np.asarray(cloud.points, dtype=np.float64)
+    for j in region_joints(scene.obj, affordance):
+        on = np.isin(cloud.part_ids, [names.index(p) for p in j.parts]) & gt_mask
+        if not on.any():
+            continue
+        view = d.joint(sim_joint_name(j.name))
+        axis, origin = view.xaxis.copy(), view.xanchor.copy()
+        com = d.body(f"object/link/{j.name}").xipos.copy()
+        v = np.cross(axis, pts[on] - origin) if j.kind == "hinge" else np.broadcast_to(axis, (int(on.sum()), 3))
+        out[np.flatnonzero(on)] = np.einsum("ij,ij->i", pts[on] - com, v) > 0
+    return out
 
 
 def _moving_info(ep: Episode, before: dict[str, float], after: dict[str, float], table, opening_only: bool):
@@ -116,13 +146,19 @@ class OpenEnv(_ArticulatedEnv):
 
     Episodes are drawn as in ``affsim/Touch-v0`` over the pairs of
     :data:`affsim.envs.config.OPEN_PAIRS`, and, as the -v1 ids do, redrawn while
-    the asked region shows fewer than ``min_region_points`` (20) points.
+    the asked region shows fewer than ``min_region_points`` (20) points.  Only
+    a part with a handle on it is asked (:func:`has_handle`): a microwave whose
+    door a push button opens (a third of them) is redrawn, as
+    ``info["redraws"]`` counts.
 
     ## Observation
 
     As ``affsim/Touch-v0``.  The reset ``info`` adds ``region_joints`` (the
-    joints whose moving part carries the asked region) and ``joint_values``
-    ({joint: value}, radians or metres; all shut, 0).
+    joints whose moving part carries the asked region), ``joint_values``
+    ({joint: value}, radians or metres; all shut, 0) and ``gt_pull_mask``
+    (the region's points on the side their part opens toward: a door's
+    handle on the face it swings to; ground truth, for the oracle,
+    :func:`pull_side_mask`).
 
     ## Action
 
@@ -162,6 +198,15 @@ class OpenEnv(_ArticulatedEnv):
 
     task = "open"
     action_dim = GRASP_DIM
+
+    def _accept(self, obj: LabeledObject, affordance: str) -> bool:
+        """the asked part has no handle to pull (a microwave door that a push button opens)"""
+        return any(has_handle(j) for j in region_joints(obj, affordance))
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        obs, info = super().reset(seed=seed, options=options)
+        info["gt_pull_mask"] = pull_side_mask(self.scene, self._episode.cloud, info["gt_mask"], self._episode.affordance)
+        return obs, info
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         super().__init__(render_mode, **kwargs)
@@ -223,7 +268,7 @@ class PushEnv(_ArticulatedEnv):
     fused partial point cloud.  The agent answers with one probe stroke, as
     in ``affsim/Touch-v0``.  The probe sweeps to its first contact (the same
     start checks as a touch), then drives on along the stroke for 20 cm at
-    0.2 m/s, stopping early where the force on it passes 60 N
+    0.2 m/s (reached over 0.5 s), stopping early where the force on it passes 80 N
     (:func:`affsim.sim.articulated.push`).  Episodes are one step long.
 
     Episodes are drawn as in ``affsim/Touch-v0`` over the pairs of

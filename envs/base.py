@@ -83,6 +83,7 @@ class EpisodeEnv(gym.Env[dict, np.ndarray]):
             SceneCache(self.config.max_cached_scenes, self.scene_config),
             PointCloudSensor(self.config.camera_config()),
             self._pose_joints if self.scene_config.articulated else None,
+            self._accept if self.scene_config.articulated else None,
         )
         self.observation_space = self._observation_space()
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.action_dim,), dtype=np.float32)
@@ -96,6 +97,10 @@ class EpisodeEnv(gym.Env[dict, np.ndarray]):
 
     def _pose_joints(self, scene: Scene, affordance: str, rng: np.random.Generator) -> None:
         """Set an articulated episode's joint values after placing (articulated envs)."""
+
+    def _accept(self, obj, affordance: str) -> bool:
+        """Whether ``obj`` may be asked ``affordance`` (articulated envs; False redraws)."""
+        return True
 
     # ----------------------------------------------------------------- spaces
 

@@ -207,6 +207,9 @@ class EpisodeSampler:
         pose_joints: sets an articulated episode's joint values once the
             object is placed, ``pose_joints(scene, affordance, rng)``; None
             leaves them as placed.
+        accept: ``accept(obj, affordance)`` False redraws the episode (an
+            Open-v0 door with no handle to pull); its docstring says why in
+            the error when no redraw is accepted.
     """
 
     def __init__(
@@ -216,9 +219,11 @@ class EpisodeSampler:
         cache: SceneCache,
         sensor: PointCloudSensor,
         pose_joints: Callable[[Scene, str, np.random.Generator], None] | None = None,
+        accept: Callable[[LabeledObject, str], bool] | None = None,
     ) -> None:
         self.config = config
         self.pose_joints = pose_joints
+        self.accept = accept
         self.pool = objects
         self.cache = cache
         self.sensor = sensor
@@ -324,6 +329,14 @@ class EpisodeSampler:
             category, affordance, k, obj_seed, question, item = self.draw(rng, options)
             entry = self.entry(category, obj_seed, item)
             scene = entry.scene
+            if self.accept is not None and not self.accept(scene.obj, affordance):
+                if redraws == MAX_REDRAWS:
+                    raise ValueError(
+                        f"{category} object {k} (seed {obj_seed}) and the {MAX_REDRAWS} redraws after it "
+                        f"cannot be asked {affordance!r} on this env: {self.accept.__doc__ or 'refused'}"
+                    )
+                redraws += 1
+                continue
             pose = None
             if self.pose_joints is not None:
                 pose = lambda sc, g, a=affordance: self.pose_joints(sc, a, g)  # noqa: E731

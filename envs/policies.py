@@ -193,11 +193,20 @@ class _PlannerPolicy:
 
 
 class OraclePolicy(_PlannerPolicy):
-    """Plans on the ground-truth region (``info["gt_mask"]``): the upper bound of the pipeline."""
+    """Plans on the ground-truth region (``info["gt_mask"]``): the upper bound of the pipeline.
+
+    On affsim/Open-v0 it plans on the region's pull side (``info["gt_pull_mask"]``):
+    the oracle may read the joints, a model-guided policy may not.
+    """
 
     def scores(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:
         if "gt_mask" not in info:
             raise KeyError("OraclePolicy needs the reset info's 'gt_mask'")
+        pull = info.get("gt_pull_mask")
+        if pull is not None and np.any(pull):
+            # Open-v0: the oracle may read the joints, so it pulls the handle on the
+            # side the part opens toward (a door has one on each face).
+            return np.asarray(pull, dtype=np.float32)
         return np.asarray(info["gt_mask"], dtype=np.float32)
 
 

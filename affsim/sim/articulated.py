@@ -277,8 +277,10 @@ class PushConfig:
 
     push_distance: float = 0.2  # m the probe is driven past its first contact at most
     push_speed: float = 0.2  # m/s
-    ramp_time: float = 0.3  # s over which the probe's speed rises from 0
-    max_force: float = 60.0  # N on the probe (mean over force_window): more, and the part is at its stop
+    # s over which the probe's speed rises from 0: a step to full speed would hit a
+    # 40 kg door leaf with an impulse, not a push
+    ramp_time: float = 0.5
+    max_force: float = 80.0  # N on the probe (mean over force_window): more, and the part is at its stop
     force_window: float = 0.02  # s
     sweep_step: float = 0.002  # m between contact tests of the approach sweep
     settle_time: float = 0.3  # s after the probe is withdrawn, before the joints are read
@@ -353,8 +355,6 @@ def push(
     forces: list[float] = []
     t = 0.0
     while travel < cfg.push_distance:
-        # The probe speeds up over ramp_time: a step to full speed would hit a
-        # 40 kg door leaf with an impulse, not a push.
         t += dt
         travel = min(cfg.push_distance, travel + cfg.push_speed * min(1.0, t / cfg.ramp_time) * dt)
         scene.set_probe_pose(tip0 + travel * u)

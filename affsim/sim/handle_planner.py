@@ -47,8 +47,12 @@ class HandlePlannerConfig:
     threshold: float = 0.5  # a point is in the region when its score is >= this
     min_region_points: int = 5  # fewer region points: fall back to the top scores
     fallback_fraction: float = 0.05  # share of the cloud taken as the fallback region
-    n_samples: int = 256  # region points tried as seeds
-    face_radius: float = 0.08  # neighbourhood of the face's plane fit
+    # Region points tried as seeds: a handle is a few percent of a door's region,
+    # so many (each costs one neighbourhood fit).
+    n_samples: int = 1024
+    # Neighbourhood of the face's fit: a 4096-point cloud of a 2 m door has its
+    # points 2-3 cm apart, so it reaches past the handle to the face around it.
+    face_radius: float = 0.12
     face_cos: float = 0.9  # points whose normal is this close to the face's lie on it
     # The face lies where this share of the face-facing neighbours is farther
     # from the seed: the median, so that a door standing 4 cm proud of a
@@ -90,22 +94,37 @@ def _face(p: np.ndarray, n: np.ndarray, tree: cKDTree, i: int, cfg: HandlePlanne
 
     The face is the dominant orientation of the neighbours' normals; of its two
     sides (a door's two faces both lie within reach of a lever on one) it is
-    the one whose points the seed stands in front of.
+    the one whose points the seed stands in front of, and its normal is their
+    mean normal.  None where the face does not surround the seed (its points
+    do not lie in every quadrant around it): a seed at a door's edge or a
+    cabinet's corner stands off one face only because it is on another.
     """
     nb = np.asarray(tree.query_ball_point(p[i], cfg.face_radius), dtype=np.int64)
-    if len(nb) < 12:
+    if len(nb) < 8:
         return None
     _, vecs = np.linalg.eigh(n[nb].T @ n[nb])
     axis = vecs[:, 2]
     best = None
-    for f in (axis, -axis):
-        on = nb[n[nb] @ f > cfg.face_cos]
-        if len(on) < 6:
+    for sign in (1.0, -1.0):
+        on = nb[n[nb] @ (sign * axis) > cfg.face_cos]
+        if len(on) < 4:
             continue
+        f = n[on].mean(axis=0)
+        f /= np.linalg.norm(f)
         h = float(np.quantile((p[i] - p[on]) @ f, 1.0 - cfg.face_quantile))
         if best is None or h > best[1]:
-            best = (f, h)
-    return best
+            best = (f, h, on)
+    if best is None:
+        return None
+    f, h, on = best
+    rel = p[on] - p[i]
+    u = np.cross(f, [0.0, 0.0, 1.0]) if abs(f[2]) < 0.9 else np.cross(f, [1.0, 0.0, 0.0])
+    u /= np.linalg.norm(u)
+    angle = np.arctan2(rel @ np.cross(f, u), rel @ u)
+    quadrants = np.unique(np.floor((angle + np.pi) / (np.pi / 2)).astype(int) % 4)
+    if len(quadrants) < 4:
+        return None
+    return f, h
 
 
 def plan_handle_grasps(
