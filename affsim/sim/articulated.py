@@ -122,14 +122,14 @@ def _hand_contact(scene: Scene) -> Contact | None:
 
 
 def _hand_overlap(scene: Scene) -> float:
-    """How deep the hand overlaps the object now (m, 0 if it does not)."""
+    """How deep the hand overlaps the object or the table now (m, 0 if it does not)."""
     m, d = scene.model, scene.data
     hand_bodies = (scene.hand_body, *scene.finger_bodies)
     deepest = 0.0
     for i in range(d.ncon):
         c = d.contact[i]
         g1, g2 = int(c.geom1), int(c.geom2)
-        on_object = scene.geom_part[g1] >= 0 or scene.geom_part[g2] >= 0
+        on_object = scene.geom_part[g1] >= 0 or scene.geom_part[g2] >= 0 or scene.table_geom in (g1, g2)
         if on_object and (m.geom_bodyid[g1] in hand_bodies or m.geom_bodyid[g2] in hand_bodies):
             deepest = max(deepest, -float(c.dist))
     return deepest
@@ -153,8 +153,10 @@ def pull(scene: Scene, pose: GraspPose, cfg: PullConfig = PullConfig()) -> PullR
     mujoco.mj_forward(m, d)
     first: list[Contact] = []
     if _hand_overlap(scene) > cfg.max_start_overlap:
-        # The pre-grasp is inside the object (a grasp aimed from within a cabinet):
-        # no hand could be there, and stepping from it would blow the contact up.
+        # The pre-grasp is inside the object or the table (a grasp aimed from within
+        # a cabinet): no hand could be there, and stepping from it would blow the
+        # contact up.  The hand goes back out of the way.
+        scene.park_tools()
         return PullResult(None, (), False, before, before, 0.0, "start_blocked", {}, "", False)
 
     def watch(s: Scene) -> None:

@@ -54,6 +54,7 @@ class HandlePlannerConfig:
     # points 2-3 cm apart, so it reaches past the handle to the face around it.
     face_radius: float = 0.12
     face_cos: float = 0.9  # points whose normal is this close to the face's lie on it
+    max_face_gap_deg: float = 170.0  # the face must surround a handle: no wider gap around it
     # The face lies where this share of the face-facing neighbours is farther
     # from the seed: the median, so that a door standing 4 cm proud of a
     # cabinet's front is not taken for a handle standing off the cabinet.
@@ -95,9 +96,11 @@ def _face(p: np.ndarray, n: np.ndarray, tree: cKDTree, i: int, cfg: HandlePlanne
     The face is the dominant orientation of the neighbours' normals; of its two
     sides (a door's two faces both lie within reach of a lever on one) it is
     the one whose points the seed stands in front of, and its normal is their
-    mean normal.  None where the face does not surround the seed (its points
-    do not lie in every quadrant around it): a seed at a door's edge or a
-    cabinet's corner stands off one face only because it is on another.
+    mean normal.  (The plane through them was tried: Refrigerator 93 -> 67%,
+    its edge handles stand on narrow door stiles.)  None where the face does not surround the seed (seen from
+    the seed, its points leave a gap wider than ``max_face_gap_deg``): a seed
+    at a door's edge (a 180 degree gap) or a cabinet's corner stands off one
+    face only because it is on another.
     """
     nb = np.asarray(tree.query_ball_point(p[i], cfg.face_radius), dtype=np.int64)
     if len(nb) < 8:
@@ -120,9 +123,9 @@ def _face(p: np.ndarray, n: np.ndarray, tree: cKDTree, i: int, cfg: HandlePlanne
     rel = p[on] - p[i]
     u = np.cross(f, [0.0, 0.0, 1.0]) if abs(f[2]) < 0.9 else np.cross(f, [1.0, 0.0, 0.0])
     u /= np.linalg.norm(u)
-    angle = np.arctan2(rel @ np.cross(f, u), rel @ u)
-    quadrants = np.unique(np.floor((angle + np.pi) / (np.pi / 2)).astype(int) % 4)
-    if len(quadrants) < 4:
+    angle = np.sort(np.arctan2(rel @ np.cross(f, u), rel @ u))
+    gaps = np.diff(np.concatenate([angle, angle[:1] + 2 * np.pi]))
+    if float(gaps.max()) > np.deg2rad(cfg.max_face_gap_deg):
         return None
     return f, h
 
