@@ -255,7 +255,11 @@ def run(cfg: ArticulatedConfig, *, progress: bool = True) -> tuple[list[dict], s
         )
     if cfg.figure:
         fig = door_figure()
-        body += f"\n\nA door before and after an oracle pull: `{fig}`." if fig else "\n\nNo door opened for the figure."
+        body += (
+            f"\n\nA door before and after an oracle pull: `benchmarks/figures/{fig.name}`."
+            if fig
+            else "\n\nNo door opened for the figure."
+        )
     body += f"\n\nBars: {json.dumps(bars)}.  Per-episode records: `{cfg.out}`."
     return records, body, bars
 

@@ -5,10 +5,16 @@ for the committed default models (``model/checkpoints``), a random predictor,
 the informed references (whole object, category prior) and the ground-truth
 oracle, on held-out procedural objects, plus the real 3D AffordanceNet shapes
 (``../shared/data/real/affordancenet``, evaluation only, a few questions per
-pair) when they are present.  Writes a report
+pair) when they are present.  The task table is the suite's Touch-v1 and
+Grasp-v1; the articulated envs get their own short part: a door before and
+after an oracle pull on ``affsim/Open-v0``, and the oracle's and a random
+policy's success on ``affsim/Open-v0`` and ``affsim/Push-v0`` over a few
+episodes (``python -m affsim.benchmarks.articulated`` validates them, and the
+task suite runs every model on them).  Writes a report
 folder (``index.md`` with the tables, PNG pictures of predicted vs true
-regions and of executed grasps, and with the ``video`` extra a few-second MP4
-of an executed oracle grasp, :mod:`affsim.benchmarks.clip`) and prints the tables.
+regions, of executed grasps and of the door, and with the ``video`` extra a
+few-second MP4 of an executed oracle grasp, :mod:`affsim.benchmarks.clip`) and
+prints the tables.
 
 Run: ``python -m affsim.benchmarks.demo [--out reports/demo]`` (``make demo``).
 """
@@ -36,6 +42,15 @@ class DemoConfig:
     pictures: int = 4  # predicted-vs-true pictures
     grasps: int = 2  # executed-grasp pictures
     clip: bool = True  # an MP4 of an executed oracle grasp (needs the video extra)
+    # episodes per (Open-v0 or Push-v0, oracle or random) of the articulated line
+    articulated_episodes: int = 4
+    door_tries: int = 6  # Open-v0 door episodes tried for one the oracle opens (the picture)
+
+    def __post_init__(self) -> None:
+        for name in ("articulated_episodes", "door_tries"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 1:
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
 
 
 def _save_rgb(rgb: np.ndarray, path: Path) -> Path:
@@ -107,11 +122,94 @@ def grasp_pictures(cfg: DemoConfig, predictor, out: Path) -> list[tuple[Path, di
     return shots
 
 
+ARTICULATED_ENV_IDS = ("affsim/Open-v0", "affsim/Push-v0")
+DOOR_SEED = 3000  # the door picture's first episode seed (then DOOR_SEED + 1, ...)
+
+
+def door_pictures(cfg: DemoConfig, out: Path) -> dict:
+    """A door on ``affsim/Open-v0`` before and after an oracle pull (two PNGs).
+
+    Tries up to ``cfg.door_tries`` door episodes (``reset(seed=DOOR_SEED + i)``,
+    asked to open it) and keeps the first the oracle opens, else the last one.
+
+    Returns:
+        ``before``, ``after`` (the paths), ``question``, ``success``, ``seed``,
+        ``joint_motion`` and ``required_motion`` (radians), ``stop``.
+    """
+    import gymnasium as gym
+
+    from affsim import envs  # noqa: F401  (registers the ids)
+    from affsim.envs.policies import OraclePolicy
+
+    env = gym.make("affsim/Open-v0", render_mode="rgb_array", split="test")
+    policy = OraclePolicy(env, seed=0)
+    try:
+        for i in range(cfg.door_tries):
+            seed = DOOR_SEED + i
+            obs, info = env.reset(seed=seed, options={"category": "Door", "affordance": "open"})
+            before = env.render()
+            policy.seed_episode(seed)  # as eval-policy plans: each episode its own draws
+            _, _, _, _, step = env.step(policy(obs, info))
+            if step["success"] or i == cfg.door_tries - 1:
+                return {
+                    "before": _save_rgb(before, out / "door_before.png"),
+                    "after": _save_rgb(env.render(), out / "door_after.png"),
+                    "question": str(obs["instruction"]),
+                    "success": bool(step["success"]),
+                    "seed": seed,
+                    "joint_motion": float(step["joint_motion"]),
+                    "required_motion": float(step["required_motion"]),
+                    "stop": str(step["stop"]),
+                }
+    finally:
+        env.close()
+    raise AssertionError("unreachable: the last try returns")
+
+
+def articulated_rates(cfg: DemoConfig, out: Path) -> dict[str, dict[str, dict]]:
+    """Oracle and random success on Open-v0 and Push-v0: ``{env: {policy: summary}}``.
+
+    ``cfg.articulated_episodes`` episodes each (eval-policy's, seeds 0..n-1 of the
+    test objects), their reports under ``out``.
+    """
+    from affsim.envs.evaluate import EvalConfig
+    from affsim.envs.evaluate import run as evaluate
+
+    rates: dict[str, dict[str, dict]] = {}
+    for env_id in ARTICULATED_ENV_IDS:
+        rates[env_id] = {}
+        for policy in ("oracle", "random"):
+            r = evaluate(
+                EvalConfig(
+                    env=env_id,
+                    policy=policy,
+                    episodes=cfg.articulated_episodes,
+                    split="test",
+                    out=str(out / f"{env_id.split('/')[-1]}_{policy}.json"),
+                    overwrite=True,  # a rerun of the demo replaces its own
+                    progress=False,
+                )
+            )
+            rates[env_id][policy] = {
+                k: r.summary[k] for k in ("successes", "episodes", "success_rate")
+            }
+    return rates
+
+
+def articulated_line(rates: dict[str, dict[str, dict]]) -> str:
+    """One line: each env's oracle vs random successes."""
+    parts = []
+    for env_id, rows in rates.items():
+        cells = [f"{p} {r['successes']}/{r['episodes']}" for p, r in rows.items()]
+        parts.append(f"{env_id.split('/')[-1]} " + " vs ".join(cells))
+    return "; ".join(parts)
+
+
 def run(cfg: DemoConfig) -> Path:
     t0 = time.perf_counter()
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
-    steps = tqdm(total=6, desc="demo", unit="part")
+    steps = tqdm(total=7, desc="demo", unit="part")
     from affsim.gallery import GalleryConfig
     from affsim.gallery import run as gallery
 
@@ -128,8 +226,18 @@ def run(cfg: DemoConfig) -> Path:
     seg = segmentation.run(seg_cfg, progress=False)
     steps.update()
     task = tasks.run(
-        tasks.TasksConfig(episodes=cfg.episodes, out=str(out / "tasks"), results=False)
+        tasks.TasksConfig(
+            episodes=cfg.episodes,
+            out=str(out / "tasks"),
+            results=False,
+            envs=tasks.RIGID_ENV_IDS,  # Open/Push: the short part below
+        )
     )
+    steps.update()
+    t_art = time.perf_counter()
+    door = door_pictures(cfg, out)
+    rates = articulated_rates(cfg, out / "articulated")
+    art_seconds = time.perf_counter() - t_art
     steps.update()
     predictors = segmentation.models(seg_cfg.checkpoints)
     regions = region_pictures(cfg, data, predictors, out)
@@ -167,6 +275,22 @@ def run(cfg: DemoConfig) -> Path:
         "",
     ]
     lines += [f"![region {k}]({p.name})" for k, p in enumerate(regions)]
+    verdict = "opened" if door["success"] else "not opened"
+    lines += [
+        "",
+        "## Articulated objects: Open-v0 and Push-v0 (oracle vs random)",
+        "",
+        f"Successes: {articulated_line(rates)} ({cfg.articulated_episodes} episodes each, "
+        f"held-out objects; {art_seconds:.0f} s with the door).  "
+        "`python -m affsim.benchmarks.articulated` validates the oracle; the task suite runs "
+        "the models and references on them too.",
+        "",
+        f'A door on Open-v0 before and after the oracle\'s pull, "{door["question"]}" -> '
+        f"{verdict} (it turned {door['joint_motion']:.2f} rad of the "
+        f"{door['required_motion']:.2f} needed; the pull stopped: {door['stop']}):",
+        "",
+        f"![door before]({door['before'].name}) ![door after]({door['after'].name})",
+    ]
     if shots:
         lines += ["", "## Executed grasps (3D-ADLLM-guided)", ""]
         for p, meta in shots:
@@ -192,6 +316,7 @@ def run(cfg: DemoConfig) -> Path:
     print(segmentation.to_markdown(seg))
     print()
     print(tasks.to_markdown(task))
+    print(f"Open-v0/Push-v0: {articulated_line(rates)} ({art_seconds:.0f} s with the door)")
     if isinstance(video, clip.Clip):
         print(f"video of an executed oracle grasp: {video.path} ({video.seconds:.1f} s)")
     elif video:
@@ -216,6 +341,12 @@ def main(argv=None) -> None:
     p.add_argument("--seg-items", type=int, default=DemoConfig.seg_items)
     p.add_argument("--real-questions", type=int, default=DemoConfig.real_questions)
     p.add_argument("--no-clip", action="store_true", help="no MP4 of an executed grasp")
+    p.add_argument(
+        "--articulated-episodes",
+        type=int,
+        default=DemoConfig.articulated_episodes,
+        help="episodes per (Open-v0 or Push-v0, oracle or random)",
+    )
     a = p.parse_args(argv)
     run(
         DemoConfig(
@@ -224,6 +355,7 @@ def main(argv=None) -> None:
             seg_items=a.seg_items,
             real_questions=a.real_questions,
             clip=not a.no_clip,
+            articulated_episodes=a.articulated_episodes,
         )
     )
 

@@ -1,7 +1,7 @@
-"""Task suite: how each model's segmentation turns into successful touches and grasps.
+"""Task suite: how each model's segmentation turns into touches, grasps, pulls and pushes that work.
 
 Run: ``python -m affsim.benchmarks.tasks [--episodes 60] [--instruction-split paraphrase]
-[--prior-data DIR] [--no-results]``.
+[--envs Open-v0,Push-v0] [--prior-data DIR] [--no-results]``.
 
 Policies: Random, Oracle (ground-truth region -> planner), two informed
 references driven through the same planner -- Whole object (every point) and
@@ -17,8 +17,12 @@ is here and has every evaluated category, else a small seed-0 build under
 ``reports/data/`` (:func:`affsim.benchmarks.references.default_prior_data`).  Every
 policy plays exactly the same episodes (episode ``i`` is ``reset(seed=i)``) on
 held-out objects (the test object split) with held-out questions (by default
-the held-out paraphrases, none of which is in training), on ``affsim/Touch-v0``
-and ``affsim/Grasp-v0``.  The planner is the same for every policy, so
+the held-out paraphrases, none of which is in training), on ``affsim/Touch-v1``,
+``affsim/Grasp-v1``, ``affsim/Open-v0`` (grasp a handle, pull) and
+``affsim/Push-v0`` (push a door leaf that starts ajar); ``--envs`` picks some
+of them, and an env none of whose categories is evaluated is left out (on a
+library, whose imported objects carry no joints, the default is Touch-v1 and
+Grasp-v1).  The planner is the same for every policy, so
 differences come from the segmentation alone.  Reported: success with a 95%
 Wilson interval, per category and overall, and each policy's success as a
 fraction of the oracle's (references and models alike).
@@ -37,8 +41,18 @@ from affsim.benchmarks.results import update_section
 from affsim.io import write_json, write_text
 from affsim.ray_backend import BACKENDS, check_backend, ray_session
 
-# -v1: an episode whose asked region the view hides is redrawn, as the oracle benchmark draws
-ENV_IDS = ("affsim/Touch-v1", "affsim/Grasp-v1")
+# -v1: an episode whose asked region the view hides is redrawn, as the oracle benchmark
+# draws (Open-v0 and Push-v0 draw so too).  Each env's task names its pairs (envs.config).
+ENV_TASKS = {
+    "affsim/Touch-v1": "touch",
+    "affsim/Grasp-v1": "grasp",
+    "affsim/Open-v0": "open",
+    "affsim/Push-v0": "push",
+}
+ENV_IDS = tuple(ENV_TASKS)  # the suite's envs, in report order
+# The envs of rigid objects: the default on a library (its imported objects carry no
+# joints, so nothing on them opens or pushes) and the suite's envs before Open/Push.
+RIGID_ENV_IDS = ("affsim/Touch-v1", "affsim/Grasp-v1")
 MODEL_POLICIES = {"OpenAD-guided": "openad", "3D-ADLLM-guided": "adllm"}
 # The informed references (told the true category and affordance), by their module:factory.
 REFERENCE_POLICIES = {
@@ -82,10 +96,22 @@ class TasksConfig:
     workers: int = 1
     backend: str = "local"  # "local" or "ray" (one Ray session for the whole suite)
     address: str | None = None  # ray: a running cluster ("auto", "ray://..."); None: start one
+    # the envs to run ("affsim/Open-v0" or "Open-v0"), of ENV_IDS; () = every one that
+    # has an evaluated category (on a library: RIGID_ENV_IDS)
+    envs: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.episodes, int) or self.episodes < 1:
             raise ValueError(f"episodes must be a positive integer, got {self.episodes!r}")
+        if isinstance(self.envs, str):
+            raise ValueError(f"envs must be a list of env ids, got the string {self.envs!r}")
+        envs = tuple(e if "/" in e else f"affsim/{e}" for e in self.envs)
+        bad = [e for e, full in zip(self.envs, envs, strict=True) if full not in ENV_TASKS]
+        if bad:
+            raise ValueError(
+                f"envs {bad} are not envs of the task suite; valid: {', '.join(ENV_IDS)}"
+            )
+        object.__setattr__(self, "envs", tuple(dict.fromkeys(envs)))
         check_backend(self.backend, self.address, self.workers)
         if self.split == "all" and not self.objects:
             raise ValueError("split 'all' needs objects (a library); procedural splits are train/val/test")
@@ -101,18 +127,30 @@ def library_categories(objects: str) -> tuple[str, ...]:
 def env_categories(cfg: TasksConfig) -> dict[str, list[str]]:
     """Each env's evaluated categories: the task's own among those asked for (or trained on).
 
-    On a library, every category of its objects (the env decides which of
-    their affordances each task may ask).
+    The envs are ``cfg.envs``, or every one of :data:`ENV_IDS` with an evaluated
+    category.  On a library, every category of its objects (the env decides
+    which of their affordances each task may ask), on ``cfg.envs`` or
+    :data:`RIGID_ENV_IDS`.
+
+    Raises:
+        ValueError: an env of ``cfg.envs`` has none of the evaluated categories.
     """
-    from affsim.envs.config import GRASP_PAIRS, TOUCH_PAIRS
+    from affsim.envs.config import TASK_PAIRS
 
     if cfg.objects:
         cats = list(cfg.categories or library_categories(cfg.objects))
-        return dict.fromkeys(ENV_IDS, cats)
+        return dict.fromkeys(cfg.envs or RIGID_ENV_IDS, cats)
 
     wanted = set(cfg.categories or trained_categories(cfg.checkpoints))
-    pairs = {"affsim/Touch-v1": TOUCH_PAIRS, "affsim/Grasp-v1": GRASP_PAIRS}
-    return {env_id: sorted(set(pairs[env_id]) & wanted) for env_id in ENV_IDS}
+    out = {e: sorted(set(TASK_PAIRS[ENV_TASKS[e]]) & wanted) for e in cfg.envs or ENV_IDS}
+    empty = [e for e, cats in out.items() if not cats]
+    if cfg.envs and empty:
+        raise ValueError(
+            f"{', '.join(empty)}: none of the categories {sorted(wanted)} has this env's task; "
+            f"its categories: {', '.join(TASK_PAIRS[ENV_TASKS[empty[0]]])}"
+        )
+    # an env with no evaluated category would draw every one of its own: left out
+    return {e: cats for e, cats in out.items() if cats}
 
 
 def resolve_prior_data(cfg: TasksConfig) -> Path:
@@ -164,7 +202,7 @@ def _evaluate_rows(cfg: TasksConfig, rows: dict, categories: dict, out: Path) ->
     from affsim.envs.evaluate import run as evaluate
 
     result: dict[str, dict] = {}
-    for env_id in ENV_IDS:
+    for env_id in categories:
         result[env_id] = {}
         for name, (policy, predictor, kwargs) in rows.items():
             r = evaluate(
@@ -228,10 +266,15 @@ def run(cfg: TasksConfig) -> dict:
     md = to_markdown(doc)
     write_text(out / "tasks.md", md)
     if cfg.results and not cfg.objects:  # RESULTS records the procedural suite
+        names = [e.split("/")[-1] for e in cfg.envs]
+        envs = f" --envs {','.join(names)}" if cfg.envs else ""
+        # A run on some envs writes its own section, and leaves the full suite's be.
+        name, title = ("tasks", "") if not cfg.envs else ("tasks-" + "-".join(names), f" ({', '.join(names)})")
         update_section(
-            "tasks",
-            "Task suite: success of segmentation-guided policies",
-            f"python -m affsim.benchmarks.tasks --episodes {cfg.episodes} --instruction-split {cfg.instruction_split}",
+            name,
+            f"Task suite: success of segmentation-guided policies{title}",
+            f"python -m affsim.benchmarks.tasks --episodes {cfg.episodes} --instruction-split "
+            f"{cfg.instruction_split}{envs}",
             md,
         )
     return doc
@@ -325,6 +368,12 @@ def main(argv=None) -> None:
     )
     p.add_argument("--backend", choices=BACKENDS, default="local", help="where episodes run")
     p.add_argument("--address", default=None, help="--backend ray: a running cluster (auto, ray://...)")
+    p.add_argument(
+        "--envs",
+        default="",
+        help=f"comma list of envs to run, of {', '.join(e.split('/')[-1] for e in ENV_IDS)} "
+        "(default: every one with an evaluated category; on a library Touch-v1 and Grasp-v1)",
+    )
     p.add_argument("--no-results", action="store_true", help="do not write benchmarks/RESULTS.md")
     a = p.parse_args(argv)
     doc = run(
@@ -341,6 +390,7 @@ def main(argv=None) -> None:
             workers=a.workers,
             backend=a.backend,
             address=a.address,
+            envs=tuple(e for e in a.envs.split(",") if e),
         )
     )
     print(to_markdown(doc))

@@ -35,6 +35,7 @@ from affsim.envs.worker_planner import planner_wrapper
 from affsim.io import jsonable
 
 __all__ = [
+    "ARTICULATED_RECORD_KEYS",
     "RECORD_KEYS",
     "Progress",
     "WorkerDied",
@@ -49,6 +50,20 @@ class WorkerDied(RuntimeError):
     """A worker of the vector env died again and again on the same batch (message names --resume)."""
 
 
+# What affsim/Open-v0 and Push-v0 add to a record: the region's joint that moved
+# most (name, hinge or slide, start and end values, how far it moved and had to,
+# radians or metres), why the pull or push stopped, and whether a pull pushed
+# instead.  No other id's step info has these keys, so their records keep theirs.
+ARTICULATED_RECORD_KEYS = (
+    "joint",
+    "joint_kind",
+    "joint_start",
+    "joint_end",
+    "joint_motion",
+    "required_motion",
+    "stop",
+    "pushed",
+)
 RECORD_KEYS = (
     "category",
     "affordance",
@@ -61,6 +76,7 @@ RECORD_KEYS = (
     "blowup",
     "start_blocked",
     "redraws",
+    *ARTICULATED_RECORD_KEYS,
 )
 
 

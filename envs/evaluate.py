@@ -252,8 +252,33 @@ def _summarise(cfg: EvalConfig, records: list[dict[str, Any]], seconds: float) -
             c: sum(r.get("redraws", 0) > 0 for r in v) for c, v in sorted(by_cat.items())
         },
         "per_affordance": {a: _rate(v) for a, v in sorted(by_aff.items())},
+        **_articulated(records),
         "seconds": seconds,
         "episodes_per_second": len(records) / seconds if seconds > 0 else None,
+    }
+
+
+def _articulated(records: list[dict[str, Any]]) -> dict[str, Any]:
+    """Open-v0/Push-v0 summaries (records with ``joint_kind``); nothing for the other ids.
+
+    ``per_joint_kind``: success by the kind of joint that moved most ("hinge",
+    "slide"; "none" when no region joint was found); ``moved_enough_rate``: the
+    share whose joint moved as far as success needs (the region aside);
+    ``stops``: how many pulls or pushes ended for each reason.
+    """
+    moving = [r for r in records if "joint_kind" in r]
+    if not moving:
+        return {}
+    by_kind: dict[str, list] = defaultdict(list)
+    stops: dict[str, int] = defaultdict(int)
+    for r in moving:
+        by_kind[r["joint_kind"] or "none"].append(r)
+        stops[str(r.get("stop") or "none")] += 1
+    moved = [bool(r.get("terms", {}).get("moved_enough")) for r in moving]
+    return {
+        "per_joint_kind": {k: _rate(v) for k, v in sorted(by_kind.items())},
+        "moved_enough_rate": float(np.mean(moved)),
+        "stops": dict(sorted(stops.items())),
     }
 
 
@@ -281,6 +306,15 @@ def format_summary(result: EvalResult) -> str:
         )
     if s.get("redrawn"):
         lines.append(f"{s['redrawn']} episodes redrawn: their first draws hid the asked region")
+    if s.get("per_joint_kind"):
+        lines.append(
+            "per joint kind: "
+            + ", ".join(
+                f"{k} {r['successes']}/{r['episodes']}" for k, r in s["per_joint_kind"].items()
+            )
+            + f"; moved far enough {s['moved_enough_rate']:.3f}; stopped by "
+            + ", ".join(f"{k} {n}" for k, n in s["stops"].items())
+        )
     rate = s["episodes_per_second"]
     resumed = s.get("resumed_episodes") or 0
     lines.append(

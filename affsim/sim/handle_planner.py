@@ -64,7 +64,9 @@ class HandlePlannerConfig:
     # spans, so a long bar seen near its end is still measured along its length.
     handle_radius: float = 0.1
     section: float = 0.02  # the handle's cross-section is measured within this along its axis
-    grip_depth: float = 0.02  # the TCP goes this far behind the handle's front: past a bar's widest line
+    # The TCP goes this far behind the handle's front: past a bar's widest line.
+    # (0.6 of the standoff, to close behind a knob, was tried: Door 85 -> 62%.)
+    grip_depth: float = 0.02
     tip_clearance: float = 0.006  # the fingertips stay this far off the face
     # opening = the handle's observed width + this: a knob is seen on one side, so
     # its observed width is short of its diameter.

@@ -166,7 +166,9 @@ def test_task_suite_reports_the_informed_references(eval_data, tmp_path) -> None
     )
     doc = tasks.run(cfg)
     assert doc["prior_data"] == str(eval_data)
-    for env_id in tasks.ENV_IDS:
+    # Mug and Knife have no articulated task: Open-v0 and Push-v0 are left out
+    assert list(doc["envs"]) == list(tasks.RIGID_ENV_IDS)
+    for env_id in tasks.RIGID_ENV_IDS:
         rows = doc["envs"][env_id]
         assert list(rows) == ["Random", "Oracle", "Whole object", "Category prior"]
         assert [r["informed"] for r in rows.values()] == [False, False, True, True]

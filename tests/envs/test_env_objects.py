@@ -172,7 +172,8 @@ def test_task_suite_plays_on_a_library(tmp_path, kettle_lib) -> None:
     )
     doc = tasks.run(cfg)
     assert doc["objects"] == str(kettle_lib) and doc["split"] == "all"
-    for env_id in tasks.ENV_IDS:
+    assert list(doc["envs"]) == list(tasks.RIGID_ENV_IDS)  # a library's objects have no joints
+    for env_id in tasks.RIGID_ENV_IDS:
         rows = doc["envs"][env_id]
         # the prior has no training shapes of a Kettle: no row, rather than a wrong one
         assert list(rows) == ["Random", "Oracle", "Whole object"]
