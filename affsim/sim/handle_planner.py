@@ -37,7 +37,7 @@ from affsim.sim.planner import GraspCandidate
 
 __all__ = ["HANDLE_TERMS", "HandlePlannerConfig", "plan_handle_grasps"]
 
-HANDLE_TERMS = ("region", "proud", "central")
+HANDLE_TERMS = ("region", "proud", "central", "square")
 
 
 @dataclass(frozen=True)
@@ -55,6 +55,7 @@ class HandlePlannerConfig:
     face_radius: float = 0.12
     face_cos: float = 0.9  # points whose normal is this close to the face's lie on it
     max_face_gap_deg: float = 170.0  # the face must surround a handle: no wider gap around it
+    face_band: float = 0.005  # the face's own points lie this close to its level (its plane fit)
     # The face lies where this share of the face-facing neighbours is farther
     # from the seed: the median, so that a door standing 4 cm proud of a
     # cabinet's front is not taken for a handle standing off the cabinet.
@@ -67,6 +68,8 @@ class HandlePlannerConfig:
     # The TCP goes this far behind the handle's front: past a bar's widest line.
     # (0.6 of the standoff, to close behind a knob, was tried: Door 85 -> 62%.)
     grip_depth: float = 0.02
+    knob_width: float = 0.045  # a handle at least this wide across is a knob ...
+    knob_depth: float = 0.035  # ... and the TCP goes this far behind its front
     tip_clearance: float = 0.006  # the fingertips stay this far off the face
     # opening = the handle's observed width + this: a knob is seen on one side, so
     # its observed width is short of its diameter.
@@ -79,6 +82,7 @@ class HandlePlannerConfig:
     table_clearance: float = 0.003  # every hand corner stays this far above the table
     contact_depth: float = 0.003  # as GraspPlannerConfig.contact_depth
     proud_scale: float = 0.04  # standing off this far saturates the "proud" term
+    square_floor: float = 0.9  # a face whose normals' mean is this short scores 0 on "square"
     normal_k: int = 16
     k: int = 10  # candidates returned at most
     nms_distance: float = 0.01  # returned candidates' TCPs differ by this at least
@@ -89,11 +93,13 @@ class HandlePlannerConfig:
         if not 0.0 < self.face_quantile < 1.0:
             raise ValueError(f"face_quantile must be in (0, 1), got {self.face_quantile!r}")
         check_positive(self, "min_region_points", "n_samples", "face_radius", "min_proud", "handle_radius")
+        check_positive(self, "knob_width", "knob_depth")
         check_positive(self, "section", "grip_depth", "opening_margin", "min_width", "proud_scale", "k")
 
 
 def _face(p: np.ndarray, n: np.ndarray, tree: cKDTree, i: int, cfg: HandlePlannerConfig):
-    """(unit face normal toward the seed's side, the seed's height off the face) or None.
+    """(unit face normal toward the seed's side, the seed's height off the face,
+    how alike the face's normals are: the length of their mean, in (0, 1]) or None.
 
     The face is the dominant orientation of the neighbours' normals; of its two
     sides (a door's two faces both lie within reach of a lever on one) it is
@@ -115,13 +121,26 @@ def _face(p: np.ndarray, n: np.ndarray, tree: cKDTree, i: int, cfg: HandlePlanne
         if len(on) < 4:
             continue
         f = n[on].mean(axis=0)
-        f /= np.linalg.norm(f)
+        flat = float(np.linalg.norm(f))  # 1: every face normal alike
+        f /= flat
         h = float(np.quantile((p[i] - p[on]) @ f, 1.0 - cfg.face_quantile))
         if best is None or h > best[1]:
-            best = (f, h, on)
+            best = (f, h, on, flat)
     if best is None:
         return None
-    f, h, on = best
+    f, h, on, flat = best
+    # Refine the normal by the plane through the face's points at the face's own
+    # level (not a knob's or backplate's front, which face the same way): the
+    # estimated normals of a sparse cloud tilt by 10-20 degrees.
+    level = (p[on] - p[i]) @ f + h
+    band = on[np.abs(level) < cfg.face_band]
+    if len(band) >= 12:
+        w, vecs = np.linalg.eigh(np.cov((p[band] - p[band].mean(axis=0)).T))
+        if w[1] > 9.0 * w[0]:  # a plane, not a strip of points
+            g = vecs[:, 0] if vecs[:, 0] @ f > 0 else -vecs[:, 0]
+            if g @ f > cfg.face_cos:
+                f = g
+                h = float(np.quantile((p[i] - p[on]) @ f, 1.0 - cfg.face_quantile))
     rel = p[on] - p[i]
     u = np.cross(f, [0.0, 0.0, 1.0]) if abs(f[2]) < 0.9 else np.cross(f, [1.0, 0.0, 0.0])
     u /= np.linalg.norm(u)
@@ -129,7 +148,7 @@ def _face(p: np.ndarray, n: np.ndarray, tree: cKDTree, i: int, cfg: HandlePlanne
     gaps = np.diff(np.concatenate([angle, angle[:1] + 2 * np.pi]))
     if float(gaps.max()) > np.deg2rad(cfg.max_face_gap_deg):
         return None
-    return f, h
+    return f, h, flat
 
 
 def plan_handle_grasps(
@@ -166,12 +185,12 @@ def plan_handle_grasps(
     region_tree = cKDTree(p[region])
     tip = spec.fingertip_z + config.tip_clearance  # the TCP's least height off the face
     widest = spec.max_opening - config.opening_margin
-    poses, proud_of, central_of, seed_of = [], [], [], []
+    poses, proud_of, central_of, seed_of, square_of = [], [], [], [], []
     for i in seeds:
         face = _face(p, n, tree, int(i), config)
         if face is None or face[1] < config.min_proud:
             continue
-        f, proud = face
+        f, proud, alike = face
         base = -proud
         near = region[np.asarray(region_tree.query_ball_point(p[i], config.handle_radius), dtype=np.int64)]
         height = (p[near] - p[i]) @ f - base  # off the face
@@ -189,12 +208,18 @@ def plan_handle_grasps(
         c = np.cross(f, a)
         along = flat @ a
         sec = np.abs(along) <= config.section
-        across = flat[sec] @ c
+        # Its extent across, over all of it: a knob is round, and seen from one
+        # side its points near the seed's section span a fraction of its disc.
+        across = flat @ c
         lo, hi = float(across.min()), float(across.max())
         if hi - lo > widest:
             continue  # not a handle the hand spans: a face, or the handle seen along its length
         front = float(((handle[sec] - p[i]) @ f - base).max())
-        depth = max(front - config.grip_depth, tip)
+        # A handle seen wider than knob_width across is a knob's disc: close behind
+        # it, on its neck, where a pull holds it by its shape (on the disc's rim
+        # the pads slid off: Door knobs 15 of 27).
+        behind = config.knob_depth if hi - lo >= config.knob_width else config.grip_depth
+        depth = max(front - behind, tip)
         if depth > front - 0.003:
             continue  # too shallow to get the pads round it without the tips on the face
         tcp = p[i] + (base + depth) * f + 0.5 * (lo + hi) * c
@@ -204,6 +229,7 @@ def plan_handle_grasps(
         span = max(float(np.abs(along).max()), 1e-3)
         central_of.append(1.0 - abs(float(np.median(along))) / span)
         seed_of.append(int(i))
+        square_of.append(alike)
     if not poses:
         return []
     tcp = np.array([q[0] for q in poses])
@@ -224,9 +250,12 @@ def plan_handle_grasps(
         "region": np.where(touches, np.nan_to_num(pads).min(axis=1), 0.0),
         "proud": np.minimum(np.array(proud_of)[keep] / config.proud_scale, 1.0),
         "central": np.array(central_of)[keep],
+        # How alike the face's normals are (1: a flat face): a face fitted across a
+        # corner or a jamb tilts the approach.
+        "square": np.clip((np.array(square_of)[keep] - config.square_floor) / (1.0 - config.square_floor), 0.0, 1.0),
     }
     pure = touches & ~off.any(axis=1)
-    quality = (2.0 * terms["region"] + terms["proud"] + terms["central"]) / 4.0
+    quality = (2.0 * terms["region"] + terms["proud"] + terms["central"] + 2.0 * terms["square"]) / 6.0
     chosen: list[int] = []
     for j in np.lexsort((-quality, ~pure)):
         if all(np.linalg.norm(tcp[j] - tcp[o]) > config.nms_distance for o in chosen):
