@@ -19,6 +19,10 @@ as Ray tasks (``--backend ray``, tested).  A draw whose
 asked region is not visible at all (a closed appliance asked "contain") is
 replaced by another object of the same seed; the "redrawn" column counts
 those episodes.  Clouds have 4096 points (see ``CAMERAS``).
+
+The articulated tasks' oracle validation (affsim/Open-v0 and affsim/Push-v0,
+per category and joint type, through the envs and their policies) is
+:mod:`affsim.benchmarks.articulated`.
 """
 
 from __future__ import annotations

@@ -235,3 +235,14 @@ def test_eval_policy_runs_open_v0(tmp_path: Path, capsys) -> None:
         )
     assert data["successes"] == sum(r["success"] for r in records)
     assert sum(data["stops"].values()) == 2 and "hinge" in data["per_joint_kind"]
+
+
+def test_open_v0_redraws_a_door_without_a_handle_and_refuses_one_pinned_by_index() -> None:
+    # Microwave seeds 1 and 2 open by a push button: nothing to pull.
+    assert make_object("Microwave", 1).params["variant"].startswith("button")
+    env = gym.make("affsim/Open-v0", categories=["Microwave"], n_points=512, n_cameras=1).unwrapped
+    for seed in range(4):
+        _, info = env.reset(seed=seed)
+        assert "handle" in make_object("Microwave", info["object_seed"]).part_names
+    with pytest.raises(ValueError, match="no handle to pull"):
+        env.reset(seed=0, options={"object_index": 1})
