@@ -4,7 +4,7 @@ Layout (format version :data:`VERSION`)::
 
     LIB/library.json            {"format": "affsim-object-library", "version": 1}
     LIB/<id>/object.json        category, parts (affordances, material, physics),
-                                params, mass, the arrays' sha256
+                                params, mass, joints, the arrays' sha256
     LIB/<id>/arrays.npz         each part's visual mesh and convex pieces
 
 An object folder is written whole into a hidden temporary folder beside it
@@ -12,7 +12,9 @@ and renamed into place, so a failed or interrupted write leaves nothing
 half-written: the library holds the object or it does not.  Reading checks
 the version and the arrays' checksum; a library written by another version
 is refused with the fix, never half understood.  Objects read back exactly
-(vertices, faces and pieces bit for bit), so they compile to the same model.
+(vertices, faces and pieces bit for bit), and an articulated object with
+its joints, so they compile to the same model.  A manifest written before
+joints were stored reads as a static object.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ import trimesh
 
 from affsim import vocab
 from affsim.io import atomic_dir, read_json_object, write_json
+from affsim.objects.joints import Joint
 from affsim.objects.labeled import LabeledObject, Part
 from affsim.objects.mass import PartPhysics
 
@@ -158,6 +161,30 @@ def _arrays(obj: LabeledObject) -> dict[str, np.ndarray]:
     return out
 
 
+def _joint_json(j: Joint) -> dict[str, Any]:
+    return {
+        "name": j.name,
+        "kind": j.kind,
+        "parts": list(j.parts),
+        "axis": [float(x) for x in j.axis],
+        "anchor": [float(x) for x in j.anchor],
+        "range": [float(x) for x in j.range],
+        "value": float(j.value),
+        "rest": float(j.rest),
+        "damping": float(j.damping),
+        "friction": float(j.friction),
+        "counterbalanced": bool(j.counterbalanced),
+    }
+
+
+def _joint(folder: Path, spec: Any) -> Joint:
+    """A manifest's joint entry as a Joint; a bad one is a ValueError naming the object."""
+    try:
+        return Joint(**{**spec, "parts": tuple(spec["parts"]), "range": tuple(spec["range"])})
+    except (TypeError, KeyError, ValueError) as e:
+        raise ValueError(f"{folder / OBJECT_FILE} has a bad joint {spec!r}: {e}; re-import the object") from None
+
+
 def _manifest(obj: LabeledObject, object_id: str, sha: str) -> dict[str, Any]:
     return {
         "format": OBJECT_FORMAT,
@@ -177,6 +204,8 @@ def _manifest(obj: LabeledObject, object_id: str, sha: str) -> dict[str, Any]:
             for p in obj.parts
         ],
         "params": {k: v for k, v in obj.params.items() if k not in ("object_id", "library")},
+        # An articulated object's joints (affsim.objects.joints); absent in older manifests.
+        "joints": [_joint_json(j) for j in obj.joints],
         "arrays": ARRAYS_FILE,
         "sha256": sha,
     }
@@ -301,8 +330,9 @@ def read_object(folder: str | Path) -> LabeledObject:
                 )
             )
     params = {**doc.get("params", {}), "object_id": folder.name, "library": str(folder.parent)}
+    joints = tuple(_joint(folder, j) for j in doc.get("joints", ()))
     return LabeledObject(
-        vocab.object_category(doc["category"]), int(doc["seed"]), tuple(parts), params
+        vocab.object_category(doc["category"]), int(doc["seed"]), tuple(parts), params, joints
     )
 
 
