@@ -31,13 +31,13 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from affsim.sim.grasp_pose import GraspPose, GripperSpec
-from affsim.sim.hand_geometry import box_corners, collide, hand_boxes, pad_scores
+from affsim.sim.hand_geometry import box_corners, clearance, collide, hand_boxes, pad_scores
 from affsim.sim.normals import check_positive, prepare_cloud, select_region
 from affsim.sim.planner import GraspCandidate
 
 __all__ = ["HANDLE_TERMS", "HandlePlannerConfig", "plan_handle_grasps"]
 
-HANDLE_TERMS = ("region", "proud", "central", "square")
+HANDLE_TERMS = ("region", "proud", "central", "square", "clearance")
 
 
 @dataclass(frozen=True)
@@ -83,6 +83,7 @@ class HandlePlannerConfig:
     contact_depth: float = 0.003  # as GraspPlannerConfig.contact_depth
     proud_scale: float = 0.04  # standing off this far saturates the "proud" term
     square_floor: float = 0.9  # a face whose normals' mean is this short scores 0 on "square"
+    clearance_scale: float = 0.01  # free space round the hand at which "clearance" saturates
     normal_k: int = 16
     k: int = 10  # candidates returned at most
     nms_distance: float = 0.01  # returned candidates' TCPs differ by this at least
@@ -206,30 +207,34 @@ def plan_handle_grasps(
             a = np.cross(f, [0.0, 0.0, 1.0]) if abs(f[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
         a /= np.linalg.norm(a)
         c = np.cross(f, a)
-        along = flat @ a
-        sec = np.abs(along) <= config.section
-        # Its extent across, over all of it: a knob is round, and seen from one
-        # side its points near the seed's section span a fraction of its disc.
-        across = flat @ c
-        lo, hi = float(across.min()), float(across.max())
-        if hi - lo > widest:
-            continue  # not a handle the hand spans: a face, or the handle seen along its length
-        front = float(((handle[sec] - p[i]) @ f - base).max())
-        # A handle seen wider than knob_width across is a knob's disc: close behind
-        # it, on its neck, where a pull holds it by its shape (on the disc's rim
-        # the pads slid off: Door knobs 15 of 27).
-        behind = config.knob_depth if hi - lo >= config.knob_width else config.grip_depth
-        depth = max(front - behind, tip)
-        if depth > front - 0.003:
-            continue  # too shallow to get the pads round it without the tips on the face
-        tcp = p[i] + (base + depth) * f + 0.5 * (lo + hi) * c
-        rot = np.stack([np.cross(c, -f), c, -f], axis=1)
-        poses.append((tcp, rot, max(hi - lo + config.opening_margin, config.min_width)))
-        proud_of.append(-base)
-        span = max(float(np.abs(along).max()), 1e-3)
-        central_of.append(1.0 - abs(float(np.median(along))) / span)
-        seed_of.append(int(i))
-        square_of.append(alike)
+        # Closing across the handle; and for a handle short enough to span along
+        # its axis too (a tab, a knob), along it as well: under a worktop only the
+        # fingers beside a tab fit.
+        for along_axis, across_axis in ((a, c), (c, a)):
+            along = flat @ along_axis
+            sec = np.abs(along) <= config.section
+            # Its extent across, over all of it: a knob is round, and seen from one
+            # side its points near the seed's section span a fraction of its disc.
+            across = flat @ across_axis
+            lo, hi = float(across.min()), float(across.max())
+            if hi - lo > widest:
+                continue  # not a handle the hand spans: a face, or the handle seen along its length
+            front = float(((handle[sec] - p[i]) @ f - base).max())
+            # A handle seen wider than knob_width across is a knob's disc: close behind
+            # it, on its neck, where a pull holds it by its shape (on the disc's rim
+            # the pads slid off: Door knobs 15 of 27).
+            behind = config.knob_depth if hi - lo >= config.knob_width else config.grip_depth
+            depth = max(front - behind, tip)
+            if depth > front - 0.003:
+                continue  # too shallow to get the pads round it without the tips on the face
+            tcp = p[i] + (base + depth) * f + 0.5 * (lo + hi) * across_axis
+            rot = np.stack([np.cross(across_axis, -f), across_axis, -f], axis=1)
+            poses.append((tcp, rot, max(hi - lo + config.opening_margin, config.min_width)))
+            proud_of.append(-base)
+            span = max(float(np.abs(along).max()), 1e-3)
+            central_of.append(1.0 - abs(float(np.median(along))) / span)
+            seed_of.append(int(i))
+            square_of.append(alike)
     if not poses:
         return []
     tcp = np.array([q[0] for q in poses])
@@ -254,8 +259,14 @@ def plan_handle_grasps(
         # corner or a jamb tilts the approach.
         "square": np.clip((np.array(square_of)[keep] - config.square_floor) / (1.0 - config.square_floor), 0.0, 1.0),
     }
+    # Free space round the fingers (saturating at clearance_scale): of two ways to
+    # close on a tab, the one whose fingers pass nothing else.
+    clear = clearance(p, tcp, rot, boxes[keep], width, spec, config.clearance_scale)
+    terms["clearance"] = np.minimum(clear, config.clearance_scale) / config.clearance_scale
     pure = touches & ~off.any(axis=1)
-    quality = (2.0 * terms["region"] + terms["proud"] + terms["central"] + 2.0 * terms["square"]) / 6.0
+    quality = (
+        2.0 * terms["region"] + terms["proud"] + terms["central"] + 2.0 * terms["square"] + terms["clearance"]
+    ) / 7.0
     chosen: list[int] = []
     for j in np.lexsort((-quality, ~pure)):
         if all(np.linalg.norm(tcp[j] - tcp[o]) > config.nms_distance for o in chosen):
