@@ -16,14 +16,8 @@ import mujoco
 import numpy as np
 
 from affsim.envs import render as draw
-from affsim.envs.actions import (
-    GRASP_DIM,
-    TOUCH_DIM,
-    decode_grasp,
-    decode_touch,
-    encode_grasp,
-    encode_touch,
-)
+from affsim.envs.action_modes import GraspActions, StrokeActions
+from affsim.envs.actions import decode_grasp, decode_touch
 from affsim.envs.base import AffordanceEnv
 from affsim.envs.episodes import Episode
 from affsim.objects.joints import Joint
@@ -127,7 +121,7 @@ class _ArticulatedEnv(AffordanceEnv):
         return obs, info
 
 
-class OpenEnv(_ArticulatedEnv):
+class OpenEnv(GraspActions, _ArticulatedEnv):
     """Open (or pull) the moving part of an object by the region a free-language question names.
 
     ## Description
@@ -197,7 +191,6 @@ class OpenEnv(_ArticulatedEnv):
     """
 
     task = "open"
-    action_dim = GRASP_DIM
 
     def _accept(self, obj: LabeledObject, affordance: str) -> bool:
         """the asked part has no handle to pull (a microwave door that a push button opens)"""
@@ -211,18 +204,6 @@ class OpenEnv(_ArticulatedEnv):
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         super().__init__(render_mode, **kwargs)
         self.pull_config = PullConfig()
-
-    @property
-    def max_opening(self) -> float:
-        return float(self.scene_config.gripper.max_opening)
-
-    def encode_action(self, pose: GraspPose) -> np.ndarray:
-        """(8,) float32 action for a world-frame grasp pose."""
-        return encode_grasp(pose, self.workspace, self.max_opening)
-
-    def decode_action(self, action: np.ndarray) -> GraspPose:
-        """The world-frame GraspPose of an action."""
-        return decode_grasp(action, self.workspace, self.max_opening)
 
     def _execute(self, action: np.ndarray, ep: Episode) -> dict[str, Any]:
         pose = decode_grasp(action, ep.workspace, self.max_opening)
@@ -258,7 +239,7 @@ class OpenEnv(_ArticulatedEnv):
             draw.add_sphere(scn, o["contact"], size, draw.HIT_RGBA if o["success"] else draw.MISS_RGBA)
 
 
-class PushEnv(_ArticulatedEnv):
+class PushEnv(StrokeActions, _ArticulatedEnv):
     """Push the part of an object that a free-language question names, and move it.
 
     ## Description
@@ -308,7 +289,6 @@ class PushEnv(_ArticulatedEnv):
     """
 
     task = "push"
-    action_dim = TOUCH_DIM
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         super().__init__(render_mode, **kwargs)
@@ -321,14 +301,6 @@ class PushEnv(_ArticulatedEnv):
             lo, hi = j.range
             values[j.name] = lo + u * (hi - lo)
         return values
-
-    def encode_action(self, point: np.ndarray, direction: np.ndarray) -> np.ndarray:
-        """(6,) float32 action aiming at world ``point`` (3,) along ``direction`` (3,)."""
-        return encode_touch(point, direction, self.workspace)
-
-    def decode_action(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(aimed point (3,), unit direction (3,)) in the world frame."""
-        return decode_touch(action, self.workspace)
 
     def _execute(self, action: np.ndarray, ep: Episode) -> dict[str, Any]:
         cfg = self.config
@@ -366,12 +338,3 @@ class PushEnv(_ArticulatedEnv):
             "start_blocked": res.touch.start_blocked,
             "blowup": res.blowup,
         }
-
-    def _draw_action(self, scn: mujoco.MjvScene, ep: Episode) -> None:
-        o = ep.overlay
-        if not o:
-            return
-        size = max(0.004, 0.02 * ep.view_radius)
-        draw.add_segment(scn, o["start"], o["point"], 0.5 * size, draw.ACTION_RGBA, arrow=True)
-        if o["contact"] is not None:
-            draw.add_sphere(scn, o["contact"], size, draw.HIT_RGBA if o["success"] else draw.MISS_RGBA)

@@ -8,7 +8,8 @@ import mujoco
 import numpy as np
 
 from affsim.envs import render as draw
-from affsim.envs.actions import GRASP_DIM, decode_grasp, encode_grasp
+from affsim.envs.action_modes import GraspActions
+from affsim.envs.actions import decode_grasp
 from affsim.envs.base import AffordanceEnv
 from affsim.envs.episodes import Episode
 from affsim.sim.grasp_pose import GraspPose
@@ -18,7 +19,7 @@ from affsim.sim.scoring import score_grasp
 GRASP_TERMS = ("lifted_and_held", "contacts_in_region", "all_contacts_in_region", "lifted", "held")
 
 
-class GraspEnv(AffordanceEnv):
+class GraspEnv(GraspActions, AffordanceEnv):
     """Grasp an object where a free-language question says, and lift it.
 
     ## Description
@@ -99,23 +100,10 @@ class GraspEnv(AffordanceEnv):
     """
 
     task = "grasp"
-    action_dim = GRASP_DIM
 
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         super().__init__(render_mode, **kwargs)
         self.grasp_config = GraspConfig()
-
-    @property
-    def max_opening(self) -> float:
-        return float(self.scene_config.gripper.max_opening)
-
-    def encode_action(self, pose: GraspPose) -> np.ndarray:
-        """(8,) float32 action for a world-frame grasp pose."""
-        return encode_grasp(pose, self.workspace, self.max_opening)
-
-    def decode_action(self, action: np.ndarray) -> GraspPose:
-        """The world-frame GraspPose of an action."""
-        return decode_grasp(action, self.workspace, self.max_opening)
 
     def _execute(self, action: np.ndarray, ep: Episode) -> dict[str, Any]:
         pose = decode_grasp(action, ep.workspace, self.max_opening)

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 from typing import Any
 
-import mujoco
 import numpy as np
 
-from affsim.envs import render as draw
-from affsim.envs.actions import TOUCH_DIM, decode_touch, encode_touch
+from affsim.envs.action_modes import StrokeActions
+from affsim.envs.actions import decode_touch
 from affsim.envs.base import AffordanceEnv
 from affsim.envs.episodes import Episode
 from affsim.sim.primitives import touch
@@ -17,7 +16,7 @@ from affsim.sim.scoring import score_touch
 TOUCH_TERMS = ("in_region", "hit_object", "hit_table", "start_clear")
 
 
-class TouchEnv(AffordanceEnv):
+class TouchEnv(StrokeActions, AffordanceEnv):
     """Touch the region of an object that a free-language question asks for.
 
     ## Description
@@ -121,15 +120,6 @@ class TouchEnv(AffordanceEnv):
     """
 
     task = "touch"
-    action_dim = TOUCH_DIM
-
-    def encode_action(self, point: np.ndarray, direction: np.ndarray) -> np.ndarray:
-        """(6,) float32 action aiming at world ``point`` (3,) along ``direction`` (3,)."""
-        return encode_touch(point, direction, self.workspace)
-
-    def decode_action(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(aimed point (3,), unit direction (3,)) in the world frame."""
-        return decode_touch(action, self.workspace)
 
     def _execute(self, action: np.ndarray, ep: Episode) -> dict[str, Any]:
         cfg = self.config
@@ -168,13 +158,3 @@ class TouchEnv(AffordanceEnv):
             "blowup": res.blowup,
             "start_blocked": res.start_blocked,
         }
-
-    def _draw_action(self, scn: mujoco.MjvScene, ep: Episode) -> None:
-        o = ep.overlay
-        if not o:
-            return
-        size = max(0.004, 0.02 * ep.view_radius)
-        draw.add_segment(scn, o["start"], o["point"], 0.5 * size, draw.ACTION_RGBA, arrow=True)
-        if o["contact"] is not None:
-            rgba = draw.HIT_RGBA if o["success"] else draw.MISS_RGBA
-            draw.add_sphere(scn, o["contact"], size, rgba)

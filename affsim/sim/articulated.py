@@ -105,22 +105,6 @@ class PullResult:
     pushed: bool = False
 
 
-def _hand_contact(scene: Scene) -> Contact | None:
-    """A contact between the hand (palm or fingers) and the object now, or None."""
-    m, d = scene.model, scene.data
-    hand_bodies = (scene.hand_body, *scene.finger_bodies)
-    for i in range(d.ncon):
-        c = d.contact[i]
-        g1, g2 = int(c.geom1), int(c.geom2)
-        for obj_g, other in ((g1, g2), (g2, g1)):
-            part = scene.geom_part[obj_g]
-            if part >= 0 and m.geom_bodyid[other] in hand_bodies:
-                p = scene.obj.parts[part]
-                finger = int(np.flatnonzero(scene.finger_bodies == m.geom_bodyid[other])[0]) if m.geom_bodyid[other] in scene.finger_bodies else -1
-                return Contact(c.pos.copy(), int(part), p.name, tuple(sorted(p.affordances)), finger)
-    return None
-
-
 def _hand_overlap(scene: Scene) -> float:
     """How deep the hand overlaps the object or the table now (m, 0 if it does not)."""
     m, d = scene.model, scene.data
@@ -161,9 +145,7 @@ def pull(scene: Scene, pose: GraspPose, cfg: PullConfig = PullConfig()) -> PullR
 
     def watch(s: Scene) -> None:
         if not first:
-            c = _hand_contact(s)
-            if c is not None:
-                first.append(c)
+            first.extend(s.hand_contacts()[:1])
 
     run = StepRunner(scene, 1, watch)  # every step: the first touch must not be missed
     blocked: list[np.ndarray] = []

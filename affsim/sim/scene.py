@@ -86,13 +86,13 @@ _IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])  # quaternion w x y z
 
 @dataclass(frozen=True, eq=False)
 class Contact:
-    """One finger-object (or probe-object) contact.
+    """One finger-object (or palm- or probe-object) contact.
 
     Attributes:
         position: (3,) world frame.
         part: part id in the object, ``part_name`` its name.
         affordances: the part's affordances (vocab order).
-        finger: 0 or 1 for the two fingers (-1 for the probe).
+        finger: 0 or 1 for the two fingers (-1 for the palm or the probe).
     """
 
     position: np.ndarray
@@ -355,8 +355,8 @@ class Scene:
                 return True
         return False
 
-    def finger_contacts(self) -> tuple[Contact, ...]:
-        """Contacts between either finger and the object, now."""
+    def hand_contacts(self) -> tuple[Contact, ...]:
+        """Contacts between the hand (palm: ``finger`` -1, or either finger) and the object, now."""
         m, d = self.model, self.data
         out = []
         names = self.obj.part_names
@@ -370,10 +370,18 @@ class Scene:
                 body = m.geom_bodyid[other]
                 if body in self.finger_bodies:
                     finger = int(np.flatnonzero(self.finger_bodies == body)[0])
-                    p = self.obj.parts[part]
-                    affs = tuple(sorted(p.affordances))
-                    out.append(Contact(c.pos.copy(), int(part), names[part], affs, finger))
+                elif body == self.hand_body:
+                    finger = -1
+                else:
+                    continue
+                p = self.obj.parts[part]
+                affs = tuple(sorted(p.affordances))
+                out.append(Contact(c.pos.copy(), int(part), names[part], affs, finger))
         return tuple(out)
+
+    def finger_contacts(self) -> tuple[Contact, ...]:
+        """Contacts between either finger and the object, now."""
+        return tuple(c for c in self.hand_contacts() if c.finger >= 0)
 
     def grasp_outcome(self, rest_com_z: float, min_lift: float) -> GraspOutcome:
         """Whether the object is lifted and held now (a grasp's success predicate).
