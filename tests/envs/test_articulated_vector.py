@@ -39,3 +39,24 @@ def test_async_workers_give_the_episodes_of_one_process(env_id: str) -> None:
     obs_a, fin_a = _episode_pair(make_vec(env_id, 2, "async", **small(env_id)))
     assert np.array_equal(obs_s["points"], obs_a["points"])
     assert np.array_equal(fin_s["joint_motion"], fin_a["joint_motion"])  # the same physics in the workers
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id", ARTICULATED)
+def test_sb3_checks_and_steps_them_in_its_vec_env(env_id: str) -> None:
+    import warnings
+
+    from affsim.envs.wrappers import EncodeInstruction
+
+    env_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    vec_env = pytest.importorskip("stable_baselines3.common.vec_env")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # SB3's advice on the (N, 3) point Box; errors still fail
+        env_checker.check_env(EncodeInstruction(gym.make(env_id, **small(env_id))), warn=True)
+    venv = vec_env.DummyVecEnv([lambda: EncodeInstruction(gym.make(env_id, **small(env_id)))] * 2)
+    venv.seed(0)
+    obs = venv.reset()
+    assert obs["points"].shape == (2, 512, 3)
+    _, rewards, dones, infos = venv.step(np.zeros((2, *venv.action_space.shape), np.float32))
+    assert dones.all() and rewards.shape == (2,) and all("joint_motion" in i for i in infos)
+    venv.close()
