@@ -12,7 +12,6 @@ object lacks, a value outside the range).
 from __future__ import annotations
 
 import mujoco
-import numpy as np
 
 from affsim.objects.joints import Joint
 from affsim.sim.scene import Scene
@@ -83,8 +82,3 @@ def range_excess(scene: Scene) -> dict[str, float]:
         lo, hi = next(j.range for j in scene.obj.joints if j.name == name)
         out[name] = float(max(lo - q, q - hi, 0.0))
     return out
-
-
-def link_parts(joint: Joint, part_names: tuple[str, ...]) -> np.ndarray:
-    """(P,) the part ids of ``joint``'s link."""
-    return np.array([part_names.index(p) for p in joint.parts], dtype=np.int64)
